@@ -1,0 +1,42 @@
+//! The Mini-Bot leg as a dynamical system.
+//!
+//! - [`PlanarLeg`]: the paper's Euler-Lagrange model (Table II), which reproduces its Table IV
+//!   with the [`Preset::Paper`] parameters.
+//! - [`SpatialLeg`]: the real geometry (side-swing hip about the body's x axis).
+//! - [`LegModel`]: the one trait over both: M(q), C(q, q̇) by Christoffel symbols, G(q),
+//!   forward and inverse dynamics, energies, link ends O1–O4.
+//! - [`JointActuator`]: DC gearmotor + L298N channel + joint friction; [`Encoder`].
+//! - [`Plant`] and [`Simulation`]: model + drives + commands → trajectory, integrated with
+//!   RK4 at the control rate or adaptive Dormand-Prince 5(4).
+//!
+//! SI units and radians throughout. This crate does no I/O.
+
+mod actuator;
+mod encoder;
+mod error;
+mod integrate;
+mod leg_model;
+mod params;
+mod planar;
+mod plant;
+mod quadruped;
+mod simulate;
+mod spatial;
+
+pub use actuator::{DecayMode, GearMotor, JointActuator, JointFriction, L298Driver, rpm_to_rad_s};
+pub use encoder::Encoder;
+pub use error::SimError;
+pub use integrate::{Dopri5, Dopri5Options, IntegrationStats, rk4_step};
+pub use leg_model::{DynamicsTerms, LegModel};
+pub use params::{
+    BodyParams, LegParams, PAPER_GRAVITY_M_S2, Preset, STANDARD_GRAVITY_M_S2, UnknownName,
+};
+pub use planar::PlanarLeg;
+pub use plant::{Command, LegState, Plant};
+pub use quadruped::{LegCorner, Quadruped};
+pub use simulate::{CommandSchedule, Integrator, Simulation, Trajectory};
+pub use spatial::SpatialLeg;
+
+/// Re-exported so users name the same nalgebra types as this crate.
+pub use nalgebra;
+pub use nalgebra::{Matrix3, Point3, Vector3};
