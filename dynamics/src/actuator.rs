@@ -129,7 +129,8 @@ pub struct JointFriction {
     /// Viscous friction b, N·m·s/rad. Default 0.
     pub viscous_nm_s_per_rad: f64,
     /// Speed ω_s over which the Coulomb term (and the motor's I_nl) changes sign, rad/s.
-    /// Default 0.01 rad/s.
+    /// Default 0.05 rad/s: smooth enough for RK4 at the control rate (the blend acts as a
+    /// damping τ/ω_s, whose time constant must stay well above the tick).
     pub smoothing_rad_s: f64,
 }
 
@@ -138,7 +139,7 @@ impl Default for JointFriction {
         Self {
             coulomb_nm: 0.0,
             viscous_nm_s_per_rad: 0.0,
-            smoothing_rad_s: 0.01,
+            smoothing_rad_s: 0.05,
         }
     }
 }

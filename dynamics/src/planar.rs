@@ -140,6 +140,8 @@ fn congruence(a: &Matrix3<f64>) -> Matrix3<f64> {
         r[(i, 1)] += r[(i, 2)];
         r[(i, 0)] += r[(i, 1)];
     }
+    // The two triangles summed in different orders: mirror one so M is exactly symmetric.
+    r.fill_lower_triangle_with_upper_triangle();
     r
 }
 
