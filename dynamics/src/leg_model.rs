@@ -29,12 +29,15 @@ pub struct DynamicsTerms {
 /// ```
 ///
 /// which makes Ṁ − 2C skew-symmetric. Joint angles are relative (θ1, θ2, θ3), in radians.
+///
+/// M never depends on q1: turning the whole chain about its first, base-fixed axis is a rigid
+/// motion, which leaves the kinetic energy unchanged. So only ∂M/∂q2 and ∂M/∂q3 are asked for.
 pub trait LegModel {
     /// The leg's geometry, masses and gravity.
     fn params(&self) -> &LegParams;
 
-    /// M(q) and its partial derivatives `[∂M/∂q1, ∂M/∂q2, ∂M/∂q3]`.
-    fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 3]);
+    /// M(q) and its partial derivatives `[∂M/∂q2, ∂M/∂q3]` (∂M/∂q1 is zero).
+    fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 2]);
 
     /// M(q), kg·m².
     fn mass_matrix(&self, q_rad: &Vector3<f64>) -> Matrix3<f64> {
@@ -74,7 +77,8 @@ pub trait LegModel {
 
     /// C(q, q̇) from the Christoffel symbols, N·m·s/rad.
     fn coriolis_matrix(&self, q_rad: &Vector3<f64>, qd_rad_s: &Vector3<f64>) -> Matrix3<f64> {
-        let (_, dm) = self.mass_matrix_with_partials(q_rad);
+        let (_, [dm2, dm3]) = self.mass_matrix_with_partials(q_rad);
+        let dm = [Matrix3::zeros(), dm2, dm3];
         Matrix3::from_fn(|i, j| {
             (0..3)
                 .map(|k| 0.5 * (dm[k][(i, j)] + dm[j][(i, k)] - dm[i][(j, k)]) * qd_rad_s[k])
@@ -130,27 +134,35 @@ pub trait LegModel {
 }
 
 /// C(q, q̇)·q̇ from the partials of M, without forming C:
-/// `(C·q̇)_i = (Ṁ·q̇)_i − ½·q̇ᵀ·(∂M/∂q_i)·q̇` with `Ṁ = Σ_k ∂M/∂q_k·q̇_k`.
-pub(crate) fn christoffel_torque(dm: &[Matrix3<f64>; 3], qd: &Vector3<f64>) -> Vector3<f64> {
-    let m_dot = dm[0] * qd[0] + dm[1] * qd[1] + dm[2] * qd[2];
-    let half_quadratic = Vector3::from_fn(|i, _| 0.5 * qd.dot(&(dm[i] * qd)));
-    m_dot * qd - half_quadratic
+/// `(C·q̇)_i = (Ṁ·q̇)_i − ½·q̇ᵀ·(∂M/∂q_i)·q̇` with `Ṁ = ∂M/∂q2·q̇2 + ∂M/∂q3·q̇3`.
+fn christoffel_torque(dm: &[Matrix3<f64>; 2], qd: &Vector3<f64>) -> Vector3<f64> {
+    let m_dot = dm[0] * qd[1] + dm[1] * qd[2];
+    let m_dot_qd = m_dot * qd;
+    Vector3::new(
+        m_dot_qd[0],
+        m_dot_qd[1] - 0.5 * qd.dot(&(dm[0] * qd)),
+        m_dot_qd[2] - 0.5 * qd.dot(&(dm[1] * qd)),
+    )
 }
 
-/// Solves M·x = b for a symmetric positive definite 3×3 M by an unrolled Cholesky
-/// factorisation (M is SPD for every physical leg, so no pivoting is needed).
+/// Solves M·x = b for a symmetric positive definite 3×3 M by its adjugate (Cramer's rule):
+/// one division and independent products, where a Cholesky factorisation would chain three
+/// square roots and six divisions. M is well conditioned for every physical leg (its condition
+/// number stays below 1e3), so the adjugate loses nothing measurable.
 pub(crate) fn solve_spd(m: &Matrix3<f64>, b: &Vector3<f64>) -> Vector3<f64> {
-    let l11 = m[(0, 0)].sqrt();
-    let l21 = m[(1, 0)] / l11;
-    let l31 = m[(2, 0)] / l11;
-    let l22 = (m[(1, 1)] - l21 * l21).sqrt();
-    let l32 = (m[(2, 1)] - l31 * l21) / l22;
-    let l33 = (m[(2, 2)] - l31 * l31 - l32 * l32).sqrt();
-    let y1 = b[0] / l11;
-    let y2 = (b[1] - l21 * y1) / l22;
-    let y3 = (b[2] - l31 * y1 - l32 * y2) / l33;
-    let x3 = y3 / l33;
-    let x2 = (y2 - l32 * x3) / l22;
-    let x1 = (y1 - l21 * x2 - l31 * x3) / l11;
-    Vector3::new(x1, x2, x3)
+    let (a11, a12, a13) = (m[(0, 0)], m[(0, 1)], m[(0, 2)]);
+    let (a22, a23, a33) = (m[(1, 1)], m[(1, 2)], m[(2, 2)]);
+    // Cofactors of a symmetric matrix: the adjugate is symmetric too.
+    let c11 = a22 * a33 - a23 * a23;
+    let c12 = a13 * a23 - a12 * a33;
+    let c13 = a12 * a23 - a13 * a22;
+    let c22 = a11 * a33 - a13 * a13;
+    let c23 = a12 * a13 - a11 * a23;
+    let c33 = a11 * a22 - a12 * a12;
+    let inv_det = 1.0 / (a11 * c11 + a12 * c12 + a13 * c13);
+    Vector3::new(
+        (c11 * b[0] + c12 * b[1] + c13 * b[2]) * inv_det,
+        (c12 * b[0] + c22 * b[1] + c23 * b[2]) * inv_det,
+        (c13 * b[0] + c23 * b[1] + c33 * b[2]) * inv_det,
+    )
 }

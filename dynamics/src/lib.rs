@@ -22,6 +22,7 @@ mod plant;
 mod quadruped;
 mod simulate;
 mod spatial;
+mod trig;
 
 pub use actuator::{DecayMode, GearMotor, JointActuator, JointFriction, L298Driver, rpm_to_rad_s};
 pub use encoder::Encoder;

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use crate::leg_model::christoffel_torque;
+use crate::trig::sin_cos;
 use crate::{DynamicsTerms, LegModel, LegParams};
 
 /// The paper's planar model of one leg.
@@ -48,9 +48,9 @@ struct Trig {
 
 impl Trig {
     fn new(q: &Vector3<f64>) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s3, c3) = q[2].sin_cos();
+        let (s1, c1) = sin_cos(q[0]);
+        let (s2, c2) = sin_cos(q[1]);
+        let (s3, c3) = sin_cos(q[2]);
         // Angle sums by the addition theorems: three sin_cos calls instead of six.
         let s23 = s2 * c3 + c2 * s3;
         let c23 = c2 * c3 - s2 * s3;
@@ -96,17 +96,47 @@ impl PlanarLeg {
         Self { params, h }
     }
 
-    /// M and its partials from the absolute-coordinate matrix A and its partials.
-    fn mass_terms(&self, t: &Trig) -> (Matrix3<f64>, [Matrix3<f64>; 3]) {
+    /// M = Sᵀ·A·S written out: `M_ij = Σ_{a ≥ i} Σ_{b ≥ j} A_ab` with
+    /// A_12 = h12·cos θ2, A_13 = h13·cos(θ2 + θ3), A_23 = h23·cos θ3.
+    fn mass_matrix_closed(&self, t: &Trig) -> Matrix3<f64> {
         let h = &self.h;
-        let a = symmetric(h.diag, h.h12 * t.c2, h.h13 * t.c23, h.h23 * t.c3);
+        let [h11, h22, h33] = h.diag;
+        let (a12, a13, a23) = (h.h12 * t.c2, h.h13 * t.c23, h.h23 * t.c3);
+        let m33 = h33;
+        let m23 = a23 + h33;
+        let m22 = h22 + h33 + 2.0 * a23;
+        let m13 = a13 + m23;
+        let m12 = a12 + a13 + m22;
+        let m11 = h11 + m22 + 2.0 * (a12 + a13);
+        Matrix3::new(m11, m12, m13, m12, m22, m23, m13, m23, m33)
+    }
+
+    /// M and its partials from the absolute-coordinate matrix A and its partials.
+    fn mass_terms(&self, t: &Trig) -> (Matrix3<f64>, [Matrix3<f64>; 2]) {
+        let h = &self.h;
         // A depends on θ2 through cos θ2 and cos(θ2 + θ3), on θ3 through cos θ3 and cos(θ2 + θ3).
         let da_dq2 = symmetric([0.0; 3], -h.h12 * t.s2, -h.h13 * t.s23, 0.0);
         let da_dq3 = symmetric([0.0; 3], 0.0, -h.h13 * t.s23, -h.h23 * t.s3);
         (
-            congruence(&a),
-            [Matrix3::zeros(), congruence(&da_dq2), congruence(&da_dq3)],
+            self.mass_matrix_closed(t),
+            [congruence(&da_dq2), congruence(&da_dq3)],
         )
+    }
+
+    /// C·q̇ in absolute coordinates, `b_a = Σ_b h_ab·sin(φ_a − φ_b)·φ̇_b²`, mapped back by Sᵀ
+    /// (the same vector as the Christoffel form; the tests check one against the other).
+    fn coriolis_closed(&self, t: &Trig, qd: &Vector3<f64>) -> Vector3<f64> {
+        let h = &self.h;
+        let w1 = qd[0];
+        let w2 = w1 + qd[1];
+        let w3 = w2 + qd[2];
+        let (w1s, w2s, w3s) = (w1 * w1, w2 * w2, w3 * w3);
+        // sin(φ1 − φ2) = −sin θ2, sin(φ2 − φ3) = −sin θ3, sin(φ1 − φ3) = −sin(θ2 + θ3).
+        let (k12, k13, k23) = (h.h12 * t.s2, h.h13 * t.s23, h.h23 * t.s3);
+        let b1 = -k12 * w2s - k13 * w3s;
+        let b2 = k12 * w1s - k23 * w3s;
+        let b3 = k13 * w1s + k23 * w2s;
+        Vector3::new(b1 + b2 + b3, b2 + b3, b3)
     }
 
     fn gravity_terms(&self, t: &Trig) -> Vector3<f64> {
@@ -150,7 +180,7 @@ impl LegModel for PlanarLeg {
         &self.params
     }
 
-    fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 3]) {
+    fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 2]) {
         self.mass_terms(&Trig::new(q_rad))
     }
 
@@ -190,12 +220,15 @@ impl LegModel for PlanarLeg {
             .map(|i| Matrix3::from_diagonal(&Vector3::new(0.0, i, i)))
     }
 
+    fn mass_matrix(&self, q_rad: &Vector3<f64>) -> Matrix3<f64> {
+        self.mass_matrix_closed(&Trig::new(q_rad))
+    }
+
     fn dynamics_terms(&self, q_rad: &Vector3<f64>, qd_rad_s: &Vector3<f64>) -> DynamicsTerms {
         let t = Trig::new(q_rad);
-        let (mass_matrix, partials) = self.mass_terms(&t);
         DynamicsTerms {
-            mass_matrix,
-            coriolis_torque_nm: christoffel_torque(&partials, qd_rad_s),
+            mass_matrix: self.mass_matrix_closed(&t),
+            coriolis_torque_nm: self.coriolis_closed(&t, qd_rad_s),
             gravity_torque_nm: self.gravity_terms(&t),
         }
     }

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use crate::leg_model::christoffel_torque;
+use crate::trig::sin_cos;
 use crate::{DynamicsTerms, LegModel, LegParams};
 
 /// The spatial model of one leg, in the convention of `shared/reference/minibot_leg_spatial.urdf`.
@@ -39,9 +39,9 @@ struct Trig {
 
 impl Trig {
     fn new(q: &Vector3<f64>) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s3, c3) = q[2].sin_cos();
+        let (s1, c1) = sin_cos(q[0]);
+        let (s2, c2) = sin_cos(q[1]);
+        let (s3, c3) = sin_cos(q[2]);
         Self {
             s1,
             c1,
@@ -57,6 +57,57 @@ impl Trig {
 
 /// Heights (z') of the thigh's and shank's centres of mass in the abduction frame, relative to
 /// the hip, and their partials: `z2, ∂z2/∂q2, z3, ∂z3/∂q2, ∂z3/∂q3`.
+/// The non-zero entries of ∂M/∂q2 (m11, m12, m13) and ∂M/∂q3 (m11, m12, m13, m22, m23);
+/// ∂M13/∂q2 = ∂M13/∂q3.
+struct MassPartials {
+    m11_q2: f64,
+    m11_q3: f64,
+    m12_q2: f64,
+    m12_q3: f64,
+    m13_q: f64,
+    m22_q3: f64,
+    m23_q3: f64,
+}
+
+impl MassPartials {
+    fn matrices(&self) -> [Matrix3<f64>; 2] {
+        let p = self;
+        [
+            Matrix3::new(
+                p.m11_q2, p.m12_q2, p.m13_q, //
+                p.m12_q2, 0.0, 0.0, //
+                p.m13_q, 0.0, 0.0,
+            ),
+            Matrix3::new(
+                p.m11_q3, p.m12_q3, p.m13_q, //
+                p.m12_q3, p.m22_q3, p.m23_q3, //
+                p.m13_q, p.m23_q3, 0.0,
+            ),
+        ]
+    }
+
+    /// C·q̇ = Ṁ·q̇ − ½·(0, q̇ᵀ·∂M/∂q2·q̇, q̇ᵀ·∂M/∂q3·q̇), written out over the non-zero entries
+    /// (the same Christoffel form as [`crate::LegModel::coriolis_matrix`]; the tests compare them).
+    fn coriolis_torque(&self, qd: &Vector3<f64>) -> Vector3<f64> {
+        let p = self;
+        let (w1, w2, w3) = (qd[0], qd[1], qd[2]);
+        let md11 = p.m11_q2 * w2 + p.m11_q3 * w3;
+        let md12 = p.m12_q2 * w2 + p.m12_q3 * w3;
+        let md13 = p.m13_q * (w2 + w3);
+        let md22 = p.m22_q3 * w3;
+        let md23 = p.m23_q3 * w3;
+        let quad2 = p.m11_q2 * w1 * w1 + 2.0 * w1 * (p.m12_q2 * w2 + p.m13_q * w3);
+        let quad3 = p.m11_q3 * w1 * w1
+            + 2.0 * w1 * (p.m12_q3 * w2 + p.m13_q * w3)
+            + w2 * (p.m22_q3 * w2 + 2.0 * p.m23_q3 * w3);
+        Vector3::new(
+            md11 * w1 + md12 * w2 + md13 * w3,
+            md12 * w1 + md22 * w2 + md23 * w3 - 0.5 * quad2,
+            md13 * w1 + md23 * w2 - 0.5 * quad3,
+        )
+    }
+}
+
 struct Heights {
     z2: f64,
     z2_q2: f64,
@@ -82,7 +133,7 @@ impl SpatialLeg {
         }
     }
 
-    fn mass_terms(&self, t: &Trig) -> (Matrix3<f64>, [Matrix3<f64>; 3]) {
+    fn mass_terms(&self, t: &Trig) -> (Matrix3<f64>, MassPartials) {
         let p = &self.params;
         let (d, l2, l3) = (p.d_m, p.l2_m, p.l3_m);
         let (m1, m2, m3) = (p.m1_kg, p.m2_kg, p.m3_kg);
@@ -107,27 +158,17 @@ impl SpatialLeg {
         let z3_q2q2 = l2 * t.c2 + 0.5 * l3 * t.c23;
         let z3_q3q = 0.5 * l3 * t.c23; // ∂(∂z3/∂q3)/∂q2 = ∂(∂z3/∂q3)/∂q3 = ∂(∂z3/∂q2)/∂q3
 
-        let dm11_q2 = 2.0 * (m2 * h.z2 * h.z2_q2 + m3 * h.z3 * h.z3_q2)
-            - 2.0 * (i2 * t.c2 * t.s2 + i3 * t.c23 * t.s23);
-        let dm11_q3 = 2.0 * m3 * h.z3 * h.z3_q3 - 2.0 * i3 * t.c23 * t.s23;
-        let dm12_q2 = d * (m2 * z2_q2q2 + m3 * z3_q2q2);
-        let dm12_q3 = d * m3 * z3_q3q;
-        let dm13_q = d * m3 * z3_q3q;
-        let dm22_q3 = -m3 * l2 * l3 * t.s3;
-        let dm23_q3 = -0.5 * m3 * l2 * l3 * t.s3;
-
-        let dq2 = Matrix3::new(
-            dm11_q2, dm12_q2, dm13_q, //
-            dm12_q2, 0.0, 0.0, //
-            dm13_q, 0.0, 0.0,
-        );
-        let dq3 = Matrix3::new(
-            dm11_q3, dm12_q3, dm13_q, //
-            dm12_q3, dm22_q3, dm23_q3, //
-            dm13_q, dm23_q3, 0.0,
-        );
-        // M does not depend on q1: turning the whole leg about x changes no relative motion.
-        (mass, [Matrix3::zeros(), dq2, dq3])
+        let partials = MassPartials {
+            m11_q2: 2.0 * (m2 * h.z2 * h.z2_q2 + m3 * h.z3 * h.z3_q2)
+                - 2.0 * (i2 * t.c2 * t.s2 + i3 * t.c23 * t.s23),
+            m11_q3: 2.0 * m3 * h.z3 * h.z3_q3 - 2.0 * i3 * t.c23 * t.s23,
+            m12_q2: d * (m2 * z2_q2q2 + m3 * z3_q2q2),
+            m12_q3: d * m3 * z3_q3q,
+            m13_q: d * m3 * z3_q3q,
+            m22_q3: -m3 * l2 * l3 * t.s3,
+            m23_q3: -0.5 * m3 * l2 * l3 * t.s3,
+        };
+        (mass, partials)
     }
 
     fn gravity_terms(&self, t: &Trig) -> Vector3<f64> {
@@ -149,8 +190,13 @@ impl LegModel for SpatialLeg {
         &self.params
     }
 
-    fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 3]) {
-        self.mass_terms(&Trig::new(q_rad))
+    fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 2]) {
+        let (m, partials) = self.mass_terms(&Trig::new(q_rad));
+        (m, partials.matrices())
+    }
+
+    fn mass_matrix(&self, q_rad: &Vector3<f64>) -> Matrix3<f64> {
+        self.mass_terms(&Trig::new(q_rad)).0
     }
 
     fn gravity_torque(&self, q_rad: &Vector3<f64>) -> Vector3<f64> {
@@ -208,7 +254,7 @@ impl LegModel for SpatialLeg {
         let (mass_matrix, partials) = self.mass_terms(&t);
         DynamicsTerms {
             mass_matrix,
-            coriolis_torque_nm: christoffel_torque(&partials, qd_rad_s),
+            coriolis_torque_nm: partials.coriolis_torque(qd_rad_s),
             gravity_torque_nm: self.gravity_terms(&t),
         }
     }

@@ -37,7 +37,9 @@ fn check_partials_and_gravity(model: &impl LegModel) {
     let h = 1e-6;
     for _ in 0..200 {
         let q = rng.vector3(-4.0, 4.0);
-        let (_, dm) = model.mass_matrix_with_partials(&q);
+        let (_, [dm2, dm3]) = model.mass_matrix_with_partials(&q);
+        // ∂M/∂q1 is zero for a fixed-base chain, so the trait does not return it.
+        let dm = [dynamics::Matrix3::zeros(), dm2, dm3];
         let g = model.gravity_torque(&q);
         for k in 0..3 {
             let mut e = Vector3::zeros();
