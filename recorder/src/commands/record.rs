@@ -1,0 +1,440 @@
+//! Recording a run: config → backend (pins created low) → writer → loop →
+//! motors off → file finished. Motors are switched off on every way out.
+
+use std::collections::BTreeMap;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, bail};
+use clap::{Args, ValueEnum};
+use recorder::log_format::*;
+use recorder::sim::SimOptions;
+use recorder::{
+    BackendChoice, Config, ExitReason, FileHeader, Heartbeat, InjectedFault, JOINT_COUNT,
+    JointCalibration, LogHandle, LoopIo, LoopSettings, MotorsOffGuard, PidHold, Profile,
+    ProfileKind, RunInfo, SafeMotors, SimSetup, Status, StopFlags, StopReason, Watchdog,
+    WriterOptions, check_duty_limit, parse_joint_list,
+};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
+    /// The Pi if built with `rpi` and running on one, else the simulated leg.
+    Auto,
+    /// The simulated leg.
+    Sim,
+    /// Raspberry Pi GPIO (needs the `rpi` build feature).
+    Rpi,
+}
+
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// TOML configuration (default: the built-in one-leg config).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output MCAP file (default: <output_dir>/run-<unix seconds>.mcap).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Duty profile: zero|step|sine|chirp|square|csv:FILE.
+    #[arg(long, default_value = "zero")]
+    pub profile: String,
+    /// Duty amplitude per joint, fraction of full duty: one value or three comma-separated.
+    #[arg(long, default_value = "0.2")]
+    pub amplitude: String,
+    /// Frequency per joint, Hz (sine, square, chirp start): one value or three.
+    #[arg(long, default_value = "0.5")]
+    pub frequency: String,
+    /// Chirp end frequency per joint, Hz: one value or three.
+    #[arg(long, default_value = "5")]
+    pub chirp_to: String,
+    /// Time of the step for `--profile step`, s.
+    #[arg(long, default_value_t = 0.5)]
+    pub step_time: f64,
+    /// Run length, s (default: until SIGINT/SIGTERM).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Loop rate, Hz (overrides the config; at most 1000).
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Duty limit in (0, 1]; can only lower the configured `duty_limit`.
+    #[arg(long)]
+    pub max_duty: Option<f64>,
+    /// Encoders live, outputs held off (duty 0 logged).
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Hold joint angles a,b,c (rad) with the config's PID; the profile adds on top.
+    #[arg(long)]
+    pub hold: Option<String>,
+    /// Hardware backend.
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
+    /// Seed of the simulated leg's parameter draw, noise and jitter.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Simulated leg without noise, timing jitter or angle quantisation
+    /// (the logged q_rad is the plant's exact angle).
+    #[arg(long)]
+    pub sim_ideal: bool,
+    /// Simulated encoder noise, std in counts (before quantisation).
+    #[arg(long, default_value_t = 0.0)]
+    pub sim_noise_counts: f64,
+    /// Simulated wake-up jitter of the virtual clock, std in µs.
+    #[arg(long, default_value_t = 20.0)]
+    pub sim_jitter_us: f64,
+    /// Simulated leg on a virtual clock: runs as fast as possible, repeatably.
+    #[arg(long)]
+    pub sim_fast: bool,
+    /// No status line even on a terminal.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Test hook: append every simulated pin write to this file.
+    #[arg(long, hide = true)]
+    pub sim_pin_log: Option<PathBuf>,
+    /// Test hook: loop-panic@N | writer-panic@N | stall@N:MILLIS.
+    #[arg(long, hide = true)]
+    pub inject_fault: Option<String>,
+}
+
+/// Reads (or defaults) and validates the config; returns it with its TOML text.
+pub fn load_config(path: Option<&Path>) -> anyhow::Result<(Config, String)> {
+    match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("reading config {}", p.display()))?;
+            let config = Config::from_toml_str(&text)
+                .with_context(|| format!("invalid config {}", p.display()))?;
+            Ok((config, text))
+        }
+        None => {
+            let config = Config::default();
+            let text = config.to_toml_string();
+            Ok((config, text))
+        }
+    }
+}
+
+fn parse_fault(text: &str) -> anyhow::Result<InjectedFault> {
+    let (kind, rest) = text
+        .split_once('@')
+        .with_context(|| format!("--inject-fault {text:?}: expected KIND@TICK"))?;
+    let tick = |s: &str| {
+        s.parse::<u64>()
+            .with_context(|| format!("--inject-fault tick {s:?}"))
+    };
+    Ok(match kind {
+        "loop-panic" => InjectedFault::LoopPanic {
+            at_tick: tick(rest)?,
+        },
+        "writer-panic" => InjectedFault::WriterPanic {
+            at_tick: tick(rest)?,
+        },
+        "stall" => {
+            let (t, ms) = rest
+                .split_once(':')
+                .context("--inject-fault stall@TICK:MILLIS")?;
+            InjectedFault::Stall {
+                at_tick: tick(t)?,
+                millis: ms.parse().context("--inject-fault stall millis")?,
+            }
+        }
+        other => bail!("--inject-fault: unknown kind {other:?}"),
+    })
+}
+
+fn nominal_leg(config: &Config) -> dynamics::LegParams {
+    match config.robot.preset.as_str() {
+        "paper" => dynamics::LegParams::paper(),
+        _ => dynamics::LegParams::si(),
+    }
+}
+
+pub fn run(args: RecordArgs) -> anyhow::Result<()> {
+    // 1. Everything that can be wrong with the request, before any pin.
+    let (mut config, config_text) = load_config(args.config.as_deref())?;
+    if let Some(rate) = args.rate {
+        config.loop_rate_hz = rate;
+        config.validate().context("--rate")?;
+    }
+    let duty_limit = match args.max_duty {
+        Some(m) => {
+            check_duty_limit("--max-duty", m)?;
+            m.min(config.duty_limit)
+        }
+        None => config.duty_limit,
+    };
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--duration {d} must be a positive number of seconds");
+        }
+    }
+    let amplitude = parse_joint_list("--amplitude", &args.amplitude)?;
+    let frequency_hz = parse_joint_list("--frequency", &args.frequency)?;
+    let chirp_to = parse_joint_list("--chirp-to", &args.chirp_to)?;
+    let kind = ProfileKind::parse(
+        &args.profile,
+        args.step_time,
+        chirp_to,
+        args.duration.unwrap_or(10.0),
+    )?;
+    let profile = Profile {
+        kind,
+        amplitude,
+        frequency_hz,
+    };
+    let hold = match &args.hold {
+        Some(h) => Some(PidHold::new(
+            parse_joint_list("--hold", h)?,
+            config.hold.kp_duty_per_rad,
+            config.hold.ki_duty_per_rad_s,
+            config.hold.kd_duty_s_per_rad,
+            duty_limit,
+        )),
+        None => None,
+    };
+    let fault = args.inject_fault.as_deref().map(parse_fault).transpose()?;
+    let out = match &args.out {
+        Some(p) => p.clone(),
+        None => Path::new(&config.output_dir).join(format!(
+            "run-{}.mcap",
+            recorder::realtime_nanos() / 1_000_000_000
+        )),
+    };
+    let pin_log = match &args.sim_pin_log {
+        Some(p) => Some(
+            std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(p)
+                .with_context(|| format!("opening pin log {}", p.display()))?,
+        ),
+        None => None,
+    };
+
+    // 2. Hardware: pins are created low.
+    let leg_params = nominal_leg(&config);
+    let sim_options = SimOptions {
+        seed: args.seed,
+        ideal: args.sim_ideal,
+        encoder_noise_std_counts: args.sim_noise_counts,
+        timing_jitter_std_nanos: args.sim_jitter_us * 1000.0,
+    };
+    let choice = match args.backend {
+        BackendArg::Auto => BackendChoice::Auto,
+        BackendArg::Sim => BackendChoice::Sim,
+        BackendArg::Rpi => BackendChoice::Rpi,
+    };
+    let backend = recorder::open_backend(
+        choice,
+        &config,
+        leg_params,
+        SimSetup {
+            options: sim_options,
+            virtual_clock: args.sim_fast,
+            pin_log,
+        },
+    )
+    .context("opening the hardware backend")?;
+    if let Some(note) = &backend.note {
+        eprintln!("recorder: {note}");
+    }
+    let motors = SafeMotors::new(backend.motors);
+    // From here on every way out switches the motors off: the guard on
+    // return/unwind, the panic hook for other threads, the watchdog for stalls.
+    let _guard = MotorsOffGuard(motors.clone());
+    recorder::install_panic_stop(motors.clone());
+    let stop = StopFlags::new();
+    stop.register_signals()
+        .context("installing SIGINT/SIGTERM handlers")?;
+
+    // 3. The file: metadata and config first, then the writer thread.
+    let offset = recorder::realtime_minus_monotonic_nanos();
+    let run_info = RunInfo {
+        backend: backend.name.to_string(),
+        command_line: std::env::args().collect::<Vec<_>>().join(" "),
+        profile: profile.describe(),
+        loop_rate_hz: config.loop_rate_hz,
+        duty_limit,
+        dry_run: args.dry_run,
+        realtime_minus_monotonic_nanos: offset,
+        start_realtime_nanos: recorder::realtime_nanos(),
+    };
+    let mut metadata = vec![
+        (
+            META_RECORDER.to_string(),
+            recorder::recorder_metadata(&config, &run_info),
+        ),
+        (
+            META_ROBOT.to_string(),
+            recorder::robot_metadata(&config, &leg_params),
+        ),
+        (
+            META_CALIBRATION.to_string(),
+            recorder::calibration_metadata(&config, &backend.pwm_kinds),
+        ),
+    ];
+    if let Some(sim) = &backend.sim {
+        metadata.push((META_SIM_TRUTH.to_string(), sim.truth().metadata()));
+    }
+    let tf_every = if config.viz_rate_hz <= 0.0 {
+        1
+    } else {
+        (config.loop_rate_hz / config.viz_rate_hz).round().max(1.0) as u64
+    };
+    let writer_options = WriterOptions {
+        flush_interval: Duration::from_secs_f64(config.flush_interval_secs),
+        // Two seconds of ticks: rides out an SD card's slow fdatasync.
+        queue_capacity: (2.0 * config.loop_rate_hz) as usize + 64,
+        tf_every_n_ticks: tf_every,
+        transforms: Some(Box::new(move |t, q| {
+            recorder::leg_transforms(&leg_params, t, q)
+        })),
+        ..WriterOptions::default()
+    };
+    let header = FileHeader {
+        metadata,
+        config_toml: Some(config_text),
+        start_log_time_nanos: backend.clock.now_nanos(),
+    };
+    let log = LogHandle::create(&out, writer_options, header)
+        .with_context(|| format!("creating {}", out.display()))?;
+
+    // 4. The loop, on its own thread so a panic there becomes an error here.
+    let heartbeat = Heartbeat::default();
+    let watchdog = Watchdog::spawn(
+        heartbeat.clone(),
+        Duration::from_secs_f64(config.watchdog_timeout_secs),
+        motors.clone(),
+        stop.clone(),
+    );
+    let settings = LoopSettings {
+        period_nanos: config.loop_period_nanos(),
+        max_ticks: args
+            .duration
+            .map(|d| (d * config.loop_rate_hz).round() as u64),
+        duty_limit,
+        dry_run: args.dry_run,
+        calibration: std::array::from_fn(|j| JointCalibration {
+            counts_per_rad: config.joints[j].counts_per_rad(),
+            encoder_inverted: config.joints[j].encoder_inverted,
+        }),
+        window_ticks: (config.loop_rate_hz / 10.0).round().max(1.0) as u64,
+        fault,
+    };
+    let show_status = !args.quiet && std::io::stderr().is_terminal();
+    let mut encoders = backend.encoders;
+    let mut clock = backend.clock;
+    let loop_result = std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .name("control-loop".into())
+            .spawn_scoped(scope, || {
+                let mut print_status = |s: &Status| {
+                    let mut err = std::io::stderr().lock();
+                    let _ = write!(
+                        err,
+                        "\r{:7.1} Hz  late max {:6} us  drops {:4}  duty {:+.2} {:+.2} {:+.2}  q {:+.3} {:+.3} {:+.3} rad ",
+                        s.loop_rate_hz,
+                        s.worst_lateness_nanos / 1000,
+                        s.dropped_records,
+                        s.duty[0], s.duty[1], s.duty[2],
+                        s.q_rad[0], s.q_rad[1], s.q_rad[2],
+                    );
+                    let _ = err.flush();
+                };
+                recorder::run_loop(
+                    &settings,
+                    &profile,
+                    hold,
+                    LoopIo {
+                        motors: &motors,
+                        encoders: &mut *encoders,
+                        clock: &mut *clock,
+                        log: &log,
+                        stop: &stop,
+                        heartbeat: &heartbeat,
+                        status: if show_status { Some(&mut print_status) } else { None },
+                    },
+                )
+            })
+            .expect("spawn control loop thread");
+        handle.join()
+    });
+    // 5. Motors off before anything else can go wrong.
+    let off = motors.stop();
+    drop(watchdog);
+    if show_status {
+        eprintln!();
+    }
+    let outcome = match loop_result {
+        Ok(Ok(outcome)) => outcome,
+        Ok(Err(hw)) => {
+            let _ = log.finish(run_end("hardware error", None));
+            return Err(hw).context("hardware error in the control loop");
+        }
+        Err(panic) => {
+            stop.request(StopReason::ThreadPanic);
+            let _ = log.finish(run_end("control loop panicked", None));
+            bail!(
+                "the control loop panicked: {}",
+                recorder::panic_message(&*panic)
+            );
+        }
+    };
+    off.context("switching the motors off at the end")?;
+    let report = log
+        .finish(run_end(&outcome.exit.describe(), Some(&outcome)))
+        .with_context(|| format!("writing {}", out.display()));
+    if outcome.dropped_records > 0 {
+        eprintln!(
+            "recorder: warning: {} tick records dropped (writer queue full)",
+            outcome.dropped_records
+        );
+    }
+    match outcome.exit {
+        ExitReason::Stopped(StopReason::Watchdog) => {
+            report?;
+            bail!(
+                "the control loop stalled for more than {} s: watchdog stopped the motors",
+                config.watchdog_timeout_secs
+            )
+        }
+        ExitReason::Stopped(StopReason::ThreadPanic) => {
+            report?;
+            bail!("a thread panicked; motors stopped")
+        }
+        ExitReason::WriterFailed => {
+            report?;
+            bail!("the MCAP writer stopped")
+        }
+        ExitReason::Completed | ExitReason::Stopped(_) => {
+            let report = report?;
+            eprintln!(
+                "recorder: {} ticks ({}), {} bytes, worst lateness {} us -> {}",
+                outcome.ticks,
+                outcome.exit.describe(),
+                report.bytes_on_disk,
+                outcome.worst_lateness_nanos / 1000,
+                out.display()
+            );
+            Ok(())
+        }
+    }
+}
+
+fn run_end(reason: &str, outcome: Option<&recorder::LoopOutcome>) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    m.insert(KEY_EXIT_REASON.to_string(), reason.to_string());
+    if let Some(o) = outcome {
+        m.insert(KEY_TICKS.to_string(), o.ticks.to_string());
+        m.insert(
+            KEY_DROPPED_RECORDS.to_string(),
+            o.dropped_records.to_string(),
+        );
+        m.insert(
+            KEY_WORST_LATENESS_NANOS.to_string(),
+            o.worst_lateness_nanos.to_string(),
+        );
+        m.insert(KEY_OVERRUNS.to_string(), o.overruns.to_string());
+    }
+    let _ = JOINT_COUNT;
+    m
+}

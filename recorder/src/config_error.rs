@@ -1,0 +1,45 @@
+//! Errors in the configuration file or the command-line limits. Each names the
+//! offending key and its value so the user can fix the file without guessing.
+
+/// A configuration that must be rejected before any pin is touched.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot parse the config: {0}")]
+    Parse(String),
+    #[error("`joints` must list exactly {expected} joints, found {found}")]
+    JointCount { expected: usize, found: usize },
+    #[error("BCM pin {pin} is used twice: by `{first_key}` and by `{second_key}`")]
+    PinReused {
+        pin: u8,
+        first_key: String,
+        second_key: String,
+    },
+    #[error("`{key}` = {pin} is a reserved pin ({reason})")]
+    PinReserved {
+        key: String,
+        pin: u8,
+        reason: &'static str,
+    },
+    #[error("`{key}` = {pin} is not a BCM GPIO of the 40-pin header (0..=27)")]
+    PinOutOfRange { key: String, pin: u8 },
+    #[error("`{key}` = {value} must be at least 1 (quadrature cycles per motor revolution)")]
+    EncoderCyclesZero { key: String, value: u32 },
+    #[error("`{key}` = {value} is outside (0, 1]")]
+    FractionOutOfRange { key: String, value: f64 },
+    #[error("`{key}` = {value} Hz is outside (0, {max_hz}]")]
+    LoopRateOutOfRange {
+        key: String,
+        value: f64,
+        max_hz: f64,
+    },
+    #[error("`{key}` = {value} must be a finite number > 0")]
+    NotPositive { key: String, value: f64 },
+    #[error("`{key}` = {value} must be a finite number >= 0")]
+    Negative { key: String, value: f64 },
+    #[error("`{key}` = {value:?} is not one of {allowed}")]
+    UnknownChoice {
+        key: String,
+        value: String,
+        allowed: &'static str,
+    },
+}

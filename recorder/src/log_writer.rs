@@ -1,0 +1,437 @@
+//! The MCAP writer thread. The control loop hands it plain records through a
+//! bounded queue with `try_send`, so the loop never waits on the disk; when the
+//! queue is full the record is dropped and counted. The thread encodes,
+//! compresses (zstd) and, every flush interval, closes the chunk and
+//! fdatasyncs the file so a power cut loses at most one interval.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use foxglove::Encode;
+
+use crate::log_format::{
+    ATTACHMENT_CONFIG, ATTACHMENT_CONFIG_MEDIA_TYPE, FrameTransforms, LegJoints, LoopDiagnostics,
+    MCAP_PROFILE, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
+};
+use crate::{JOINT_COUNT, LogError};
+
+/// One tick as the loop produced it (plain data: no allocation on the loop).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TickRecord {
+    pub tick: u64,
+    pub log_time_nanos: u64,
+    pub duty: [f64; JOINT_COUNT],
+    pub counts: [i64; JOINT_COUNT],
+    pub sample_time_nanos: [u64; JOINT_COUNT],
+    pub q_rad: [f64; JOINT_COUNT],
+    pub lateness_nanos: i64,
+}
+
+/// Loop health over a window, as plain data.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LoopWindow {
+    pub tick: u64,
+    pub log_time_nanos: u64,
+    pub loop_rate_hz: f64,
+    pub worst_lateness_nanos: i64,
+    pub worst_compute_nanos: u64,
+    pub overruns: u64,
+    pub dropped_records: u64,
+    pub illegal_transitions: [u64; JOINT_COUNT],
+    pub missed_events: [u64; JOINT_COUNT],
+}
+
+/// What the loop sends to the writer.
+#[derive(Debug, Clone)]
+pub enum LogItem {
+    Tick(TickRecord),
+    Loop(LoopWindow),
+    /// Test hook: makes the writer thread panic (the panic exit path).
+    InjectPanic,
+}
+
+/// Computes the leg's frame transforms from joint angles (writer thread side).
+pub type TransformFn = Box<dyn FnMut(u64, &[f64; JOINT_COUNT]) -> FrameTransforms + Send>;
+
+/// Writer settings.
+pub struct WriterOptions {
+    pub flush_interval: Duration,
+    /// Queue length in records; a full queue drops (and counts) records.
+    pub queue_capacity: usize,
+    /// Log `/tf` every n-th tick (0 = never).
+    pub tf_every_n_ticks: u64,
+    pub transforms: Option<TransformFn>,
+    /// zstd level (0 = library default).
+    pub compression_level: u32,
+    /// Per-message index records: 16 uncompressed bytes per message. Readers
+    /// do not need them (chunk indexes suffice), so they are off by default.
+    pub message_indexes: bool,
+}
+
+impl Default for WriterOptions {
+    fn default() -> Self {
+        WriterOptions {
+            flush_interval: Duration::from_millis(250),
+            queue_capacity: 1024,
+            tf_every_n_ticks: 10,
+            transforms: None,
+            compression_level: 0,
+            message_indexes: false,
+        }
+    }
+}
+
+/// Records written before any message: metadata and the config attachment.
+#[derive(Debug, Clone, Default)]
+pub struct FileHeader {
+    pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    pub config_toml: Option<String>,
+    pub start_log_time_nanos: u64,
+}
+
+/// Totals reported when the writer finishes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct WriterReport {
+    pub ticks_written: u64,
+    pub messages_written: u64,
+    pub flushes: u64,
+    pub bytes_on_disk: u64,
+}
+
+/// The loop's handle on the writer thread.
+pub struct LogHandle {
+    tx: Option<SyncSender<LogItem>>,
+    end_tx: SyncSender<BTreeMap<String, String>>,
+    join: Option<JoinHandle<Result<WriterReport, LogError>>>,
+    dropped: Arc<AtomicU64>,
+}
+
+/// Outcome of a non-blocking send.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sent {
+    Queued,
+    /// The queue was full: the record is lost and counted.
+    Dropped,
+}
+
+type McapFile = mcap::Writer<BufWriter<File>>;
+
+struct Channels {
+    joints: u16,
+    loop_diag: u16,
+    tf: u16,
+}
+
+fn add_channel<T: Encode>(w: &mut McapFile, topic: &str) -> Result<u16, LogError> {
+    let schema = T::get_schema().ok_or(LogError::Encode {
+        message: "schema",
+        reason: format!("no schema for {topic}"),
+    })?;
+    let schema_id = w.add_schema(&schema.name, &schema.encoding, &schema.data)?;
+    Ok(w.add_channel(
+        schema_id,
+        topic,
+        &T::get_message_encoding(),
+        &BTreeMap::new(),
+    )?)
+}
+
+/// Opens `path` and writes the MCAP header, schemas, channels, metadata and
+/// attachment. Public so the benchmark can compare against a bare writer.
+fn open(
+    path: &Path,
+    options: &WriterOptions,
+    header: &FileHeader,
+) -> Result<(McapFile, File, Channels), LogError> {
+    let create = |source| LogError::Create {
+        path: path.display().to_string(),
+        source,
+    };
+    let file = File::create(path).map_err(create)?;
+    let sync_handle = file.try_clone().map_err(create)?;
+    let mut w = mcap::WriteOptions::new()
+        .profile(MCAP_PROFILE)
+        .library(format!("minibot-recorder {}", env!("CARGO_PKG_VERSION")))
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(options.compression_level)
+        // One core for the loop, one for us: no zstd worker threads.
+        .compression_threads(0)
+        // Chunks are closed by the flush timer, not by size.
+        .chunk_size(None)
+        .emit_message_indexes(options.message_indexes)
+        .create(BufWriter::with_capacity(1 << 16, file))?;
+    let channels = Channels {
+        joints: add_channel::<LegJoints>(&mut w, TOPIC_JOINTS)?,
+        loop_diag: add_channel::<LoopDiagnostics>(&mut w, TOPIC_LOOP)?,
+        tf: add_channel::<FrameTransforms>(&mut w, TOPIC_TF)?,
+    };
+    for (name, map) in &header.metadata {
+        w.write_metadata(&mcap::records::Metadata {
+            name: name.clone(),
+            metadata: map.clone(),
+        })?;
+    }
+    if let Some(toml) = &header.config_toml {
+        w.attach(&mcap::Attachment {
+            log_time: header.start_log_time_nanos,
+            create_time: header.start_log_time_nanos,
+            name: ATTACHMENT_CONFIG.to_string(),
+            media_type: ATTACHMENT_CONFIG_MEDIA_TYPE.to_string(),
+            data: std::borrow::Cow::Owned(toml.clone().into_bytes()),
+        })?;
+    }
+    // The header and metadata are on disk before the first tick.
+    w.flush()?;
+    sync_handle.sync_data().map_err(LogError::Sync)?;
+    Ok((w, sync_handle, channels))
+}
+
+impl LogHandle {
+    /// Creates the file (errors here are reported before motors move) and
+    /// starts the writer thread.
+    pub fn create(
+        path: &Path,
+        mut options: WriterOptions,
+        header: FileHeader,
+    ) -> Result<LogHandle, LogError> {
+        let (writer, sync, channels) = open(path, &options, &header)?;
+        let (tx, rx) = sync_channel(options.queue_capacity.max(1));
+        let (end_tx, end_rx) = sync_channel(1);
+        let transforms = options.transforms.take();
+        let join = std::thread::Builder::new()
+            .name("mcap-writer".into())
+            .spawn(move || {
+                let mut state = WriterThread {
+                    writer: Some(writer),
+                    sync,
+                    channels,
+                    transforms,
+                    tf_every: options.tf_every_n_ticks,
+                    flush_interval: options.flush_interval,
+                    report: WriterReport::default(),
+                    buf: Vec::with_capacity(512),
+                    joints: LegJoints::default(),
+                };
+                state.run(rx, end_rx)
+            })
+            .map_err(|e| LogError::Panicked(format!("cannot spawn writer: {e}")))?;
+        Ok(LogHandle {
+            tx: Some(tx),
+            end_tx,
+            join: Some(join),
+            dropped: Arc::new(AtomicU64::new(0)),
+        })
+    }
+
+    /// Queues a record without blocking. `Err(WriterGone)` means the writer
+    /// has failed (disk error or panic): the caller must stop.
+    pub fn try_log(&self, item: LogItem) -> Result<Sent, LogError> {
+        let tx = self.tx.as_ref().ok_or(LogError::WriterGone)?;
+        match tx.try_send(item) {
+            Ok(()) => Ok(Sent::Queued),
+            Err(TrySendError::Full(_)) => {
+                self.dropped.fetch_add(1, Ordering::Relaxed);
+                Ok(Sent::Dropped)
+            }
+            Err(TrySendError::Disconnected(_)) => Err(LogError::WriterGone),
+        }
+    }
+
+    /// Records dropped so far because the queue was full.
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Drains the queue, writes the `run_end` metadata and the summary, and
+    /// syncs. Returns the writer's own error if it had failed.
+    pub fn finish(mut self, run_end: BTreeMap<String, String>) -> Result<WriterReport, LogError> {
+        // Ignore a send failure: a dead writer reports its error through join.
+        let _ = self.end_tx.try_send(run_end);
+        drop(self.tx.take());
+        self.join_thread()
+    }
+
+    fn join_thread(&mut self) -> Result<WriterReport, LogError> {
+        match self.join.take() {
+            Some(join) => match join.join() {
+                Ok(result) => result,
+                Err(panic) => Err(LogError::Panicked(crate::panic_message(&*panic))),
+            },
+            None => Err(LogError::WriterGone),
+        }
+    }
+}
+
+impl Drop for LogHandle {
+    fn drop(&mut self) {
+        // Unwinding past an unfinished handle: still close the file properly.
+        drop(self.tx.take());
+        if self.join.is_some() {
+            let _ = self.join_thread();
+        }
+    }
+}
+
+struct WriterThread {
+    /// None once finished.
+    writer: Option<McapFile>,
+    sync: File,
+    channels: Channels,
+    transforms: Option<TransformFn>,
+    tf_every: u64,
+    flush_interval: Duration,
+    report: WriterReport,
+    buf: Vec<u8>,
+    joints: LegJoints,
+}
+
+impl WriterThread {
+    fn run(
+        &mut self,
+        rx: Receiver<LogItem>,
+        end_rx: Receiver<BTreeMap<String, String>>,
+    ) -> Result<WriterReport, LogError> {
+        let mut next_flush = Instant::now() + self.flush_interval;
+        loop {
+            let timeout = next_flush.saturating_duration_since(Instant::now());
+            match rx.recv_timeout(timeout) {
+                Ok(item) => self.write_item(item)?,
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+            if Instant::now() >= next_flush {
+                self.flush()?;
+                next_flush += self.flush_interval;
+                // After a long stall do not try to catch up with a burst of flushes.
+                if next_flush < Instant::now() {
+                    next_flush = Instant::now() + self.flush_interval;
+                }
+            }
+        }
+        let mut writer = self.writer.take().ok_or(LogError::WriterGone)?;
+        if let Ok(run_end) = end_rx.try_recv() {
+            writer.write_metadata(&mcap::records::Metadata {
+                name: crate::log_format::META_RUN_END.to_string(),
+                metadata: run_end,
+            })?;
+        }
+        writer.finish()?;
+        // finish() leaves the summary in our BufWriter: push it to the file.
+        writer
+            .into_inner()
+            .flush()
+            .map_err(|e| LogError::Mcap(e.into()))?;
+        self.sync.sync_data().map_err(LogError::Sync)?;
+        self.report.bytes_on_disk = self.sync.metadata().map(|m| m.len()).unwrap_or(0);
+        Ok(self.report)
+    }
+
+    fn w(&mut self) -> Result<&mut McapFile, LogError> {
+        self.writer.as_mut().ok_or(LogError::WriterGone)
+    }
+
+    fn flush(&mut self) -> Result<(), LogError> {
+        self.w()?.flush()?;
+        self.sync.sync_data().map_err(LogError::Sync)?;
+        self.report.flushes += 1;
+        Ok(())
+    }
+
+    fn write_item(&mut self, item: LogItem) -> Result<(), LogError> {
+        match item {
+            LogItem::Tick(t) => self.write_tick(&t),
+            LogItem::Loop(w) => {
+                let msg = LoopDiagnostics {
+                    tick: w.tick,
+                    loop_rate_hz: w.loop_rate_hz,
+                    worst_lateness_nanos: w.worst_lateness_nanos,
+                    worst_compute_nanos: w.worst_compute_nanos,
+                    overruns: w.overruns,
+                    dropped_records: w.dropped_records,
+                    illegal_transitions: w.illegal_transitions.to_vec(),
+                    missed_events: w.missed_events.to_vec(),
+                };
+                let (ch, seq) = (self.channels.loop_diag, self.report.messages_written);
+                self.write_encoded(&msg, ch, seq, w.log_time_nanos, "LoopDiagnostics")
+            }
+            LogItem::InjectPanic => panic!("injected writer panic (test hook)"),
+        }
+    }
+
+    fn write_tick(&mut self, t: &TickRecord) -> Result<(), LogError> {
+        // Reuse the message's vectors: no allocation per tick.
+        let mut msg = std::mem::take(&mut self.joints);
+        msg.tick = t.tick;
+        msg.lateness_nanos = t.lateness_nanos;
+        msg.duty.clear();
+        msg.duty.extend_from_slice(&t.duty);
+        msg.counts.clear();
+        msg.counts.extend_from_slice(&t.counts);
+        msg.sample_time_nanos.clear();
+        msg.sample_time_nanos
+            .extend_from_slice(&t.sample_time_nanos);
+        msg.q_rad.clear();
+        msg.q_rad.extend_from_slice(&t.q_rad);
+        let seq = self.report.messages_written;
+        let result = self.write_encoded(
+            &msg,
+            self.channels.joints,
+            seq,
+            t.log_time_nanos,
+            "LegJoints",
+        );
+        self.joints = msg;
+        result?;
+        self.report.ticks_written += 1;
+        if self.tf_every > 0 && t.tick % self.tf_every == 0 {
+            if let Some(f) = self.transforms.as_mut() {
+                let tf = f(t.log_time_nanos, &t.q_rad);
+                let seq = self.report.messages_written;
+                self.write_encoded(
+                    &tf,
+                    self.channels.tf,
+                    seq,
+                    t.log_time_nanos,
+                    "FrameTransforms",
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    fn write_encoded<T: Encode>(
+        &mut self,
+        msg: &T,
+        channel_id: u16,
+        sequence: u64,
+        log_time: u64,
+        name: &'static str,
+    ) -> Result<(), LogError> {
+        self.buf.clear();
+        msg.encode(&mut self.buf).map_err(|e| LogError::Encode {
+            message: name,
+            reason: e.to_string(),
+        })?;
+        let buf = std::mem::take(&mut self.buf);
+        let result = self.w()?.write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id,
+                sequence: sequence as u32,
+                log_time,
+                publish_time: log_time,
+            },
+            &buf,
+        );
+        self.buf = buf;
+        result?;
+        self.report.messages_written += 1;
+        Ok(())
+    }
+}

@@ -1,0 +1,74 @@
+//! Raspberry Pi backend (cargo feature `rpi`, rppal 0.22). Hardware PWM on
+//! EN pins that have a free PWM channel (12/18 → PWM0, 13/19 → PWM1 on a Pi
+//! 3B+/4, with `dtoverlay=pwm-2chan,pin=12,func=4,pin2=13,func2=4`), rppal's
+//! software PWM on the others; quadrature from kernel-timestamped edge events.
+
+mod encoders;
+mod pins;
+
+use rppal::gpio::Gpio;
+
+pub use encoders::RpiEncoders;
+pub use pins::RpiPins;
+
+use crate::{Backend, BridgeOutputs, Config, HardwareError, MonotonicClock, MotorOutput};
+
+pub(crate) fn gpio_error(pin: u8, e: impl std::fmt::Display) -> HardwareError {
+    HardwareError::Pin {
+        pin,
+        message: e.to_string(),
+    }
+}
+
+/// True on a Raspberry Pi (rppal recognises the SoC).
+pub fn on_raspberry_pi() -> bool {
+    rppal::system::DeviceInfo::new().is_ok()
+}
+
+fn gpio() -> Result<Gpio, HardwareError> {
+    Gpio::new().map_err(|e| HardwareError::Unavailable {
+        backend: "rpi",
+        reason: format!("cannot open /dev/gpiomem or /dev/gpiochip0: {e}"),
+    })
+}
+
+/// Opens the motor pins (created low) and the encoders.
+pub fn open(config: &Config) -> Result<Backend, HardwareError> {
+    let gpio = gpio()?;
+    let pins = RpiPins::open(&gpio, config)?;
+    let pwm_kinds = pins.pwm_kinds(config);
+    let mut motors = BridgeOutputs::new(pins, &config.joints);
+    motors.all_off()?;
+    let encoders = RpiEncoders::open(&gpio, config)?;
+    Ok(Backend {
+        name: "rpi",
+        motors: Box::new(motors),
+        encoders: Box::new(encoders),
+        clock: Box::new(MonotonicClock),
+        sim: None,
+        pwm_kinds,
+        note: None,
+    })
+}
+
+/// `recorder motors-off`: every EN and IN pin as an output, low, and left
+/// low when this process exits (switching an EN pin to output also takes it
+/// away from the PWM peripheral).
+pub fn motors_off(config: &Config) -> Result<(), HardwareError> {
+    let gpio = gpio()?;
+    let mut first_error = None;
+    for j in &config.joints {
+        for pin in [j.en_pin, j.in1_pin, j.in2_pin] {
+            match gpio.get(pin) {
+                Ok(p) => {
+                    let mut out = p.into_output_low();
+                    out.set_reset_on_drop(false);
+                }
+                Err(e) => {
+                    first_error.get_or_insert(gpio_error(pin, e));
+                }
+            }
+        }
+    }
+    first_error.map_or(Ok(()), Err)
+}

@@ -1,0 +1,275 @@
+//! The simulated leg behind the hardware seam: pins in, encoder counts out.
+//!
+//! The plant is integrated lazily at each encoder read, from the previous
+//! sample time to now, with the duty the pins applied held over the interval
+//! (one RK4 step per tick) — exactly what the analyzer replays from the log.
+
+use std::fs::File;
+use std::io::Write;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+use dynamics::{Command, Encoder, LegState, Plant, SpatialLeg, Vector3};
+
+use super::prng::Prng;
+use super::truth::SimTruth;
+use crate::{
+    BridgeCommand, Clock, Config, EncoderInput, EncoderSample, HardwareError, JOINT_COUNT,
+    JointConfig, Level, PinSink, monotonic_nanos,
+};
+
+/// State shared by the sim's pins and encoders.
+struct SimState {
+    plant: Plant<SpatialLeg>,
+    state: LegState,
+    bridges: [BridgeCommand; JOINT_COUNT],
+    last_sample_nanos: Option<u64>,
+    max_step_nanos: u64,
+}
+
+/// Which bridge input a pin is.
+#[derive(Clone, Copy)]
+enum Role {
+    En,
+    In1,
+    In2,
+}
+
+/// Handle on the simulated leg; hands out the backend parts.
+#[derive(Clone)]
+pub struct SimLeg {
+    shared: Arc<Mutex<SimState>>,
+    joints: Vec<JointConfig>,
+    truth: SimTruth,
+}
+
+impl SimLeg {
+    pub fn new(config: &Config, truth: SimTruth) -> SimLeg {
+        let plant = Plant::with_actuators(SpatialLeg::new(truth.leg), truth.actuators);
+        let q0 = truth.initial_q_rad;
+        SimLeg {
+            shared: Arc::new(Mutex::new(SimState {
+                plant,
+                state: LegState::new(Vector3::new(q0[0], q0[1], q0[2]), Vector3::zeros()),
+                bridges: [BridgeCommand::OFF; JOINT_COUNT],
+                last_sample_nanos: None,
+                // Beyond 4 nominal periods (a stall) the interval is sub-stepped
+                // so RK4 stays stable.
+                max_step_nanos: 4 * config.loop_period_nanos(),
+            })),
+            joints: config.joints.clone(),
+            truth,
+        }
+    }
+
+    pub fn truth(&self) -> &SimTruth {
+        &self.truth
+    }
+
+    /// The pin sink; `pin_log` (tests) receives one line per pin write.
+    pub fn pins(&self, pin_log: Option<File>) -> SimPins {
+        let mut roles = Vec::new();
+        for (j, jc) in self.joints.iter().enumerate() {
+            roles.push((jc.en_pin, j, Role::En));
+            roles.push((jc.in1_pin, j, Role::In1));
+            roles.push((jc.in2_pin, j, Role::In2));
+        }
+        SimPins {
+            shared: self.shared.clone(),
+            roles,
+            pin_log,
+        }
+    }
+
+    /// The encoders, reading the time from `now`.
+    pub fn encoders(&self, now: Box<dyn Fn() -> u64 + Send>) -> SimEncoders {
+        SimEncoders {
+            shared: self.shared.clone(),
+            now,
+            encoders: std::array::from_fn(|j| Encoder {
+                cycles_per_motor_rev: f64::from(self.joints[j].encoder_cycles_per_rev),
+                gear_ratio: self.joints[j].gear_ratio,
+                inverted: self.joints[j].encoder_inverted,
+            }),
+            motor_inverted: std::array::from_fn(|j| self.joints[j].motor_inverted),
+            rng: Prng::new(self.truth.options.seed ^ 0x5EED_E7C0),
+            noise_std_counts: if self.truth.options.ideal {
+                0.0
+            } else {
+                self.truth.options.encoder_noise_std_counts
+            },
+            ideal: self.truth.options.ideal,
+        }
+    }
+
+    /// The true state now (tests).
+    pub fn true_state(&self) -> LegState {
+        self.shared.lock().unwrap_or_else(|p| p.into_inner()).state
+    }
+
+    /// What each bridge's pins currently say (tests check the last write is off).
+    pub fn bridges(&self) -> [BridgeCommand; JOINT_COUNT] {
+        self.shared
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .bridges
+    }
+}
+
+/// [`PinSink`] of the simulated leg.
+pub struct SimPins {
+    shared: Arc<Mutex<SimState>>,
+    roles: Vec<(u8, usize, Role)>,
+    pin_log: Option<File>,
+}
+
+impl SimPins {
+    fn role(&self, pin: u8) -> Result<(usize, Role), HardwareError> {
+        self.roles
+            .iter()
+            .find(|(p, _, _)| *p == pin)
+            .map(|(_, j, r)| (*j, *r))
+            .ok_or(HardwareError::Pin {
+                pin,
+                message: "not a motor pin of this leg".into(),
+            })
+    }
+
+    fn log(&mut self, line: std::fmt::Arguments<'_>) {
+        if let Some(f) = self.pin_log.as_mut() {
+            // Unbuffered on purpose: the last line must survive a crash.
+            let _ = writeln!(f, "{line}");
+        }
+    }
+}
+
+impl PinSink for SimPins {
+    fn set_level(&mut self, pin: u8, level: Level) -> Result<(), HardwareError> {
+        let (j, role) = self.role(pin)?;
+        {
+            let mut s = self.shared.lock().unwrap_or_else(|p| p.into_inner());
+            match role {
+                Role::In1 => s.bridges[j].in1 = level,
+                Role::In2 => s.bridges[j].in2 = level,
+                Role::En => {
+                    return Err(HardwareError::Pin {
+                        pin,
+                        message: "EN pin takes a duty, not a level".into(),
+                    });
+                }
+            }
+        }
+        self.log(format_args!("level {pin} {}", u8::from(level)));
+        Ok(())
+    }
+
+    fn set_duty(&mut self, pin: u8, duty: f64) -> Result<(), HardwareError> {
+        let (j, role) = self.role(pin)?;
+        if !matches!(role, Role::En) || !(0.0..=1.0).contains(&duty) {
+            return Err(HardwareError::Pwm {
+                pin,
+                message: format!("duty {duty} on a non-EN pin or outside [0, 1]"),
+            });
+        }
+        self.shared
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .bridges[j]
+            .en_duty = duty;
+        self.log(format_args!("duty {pin} {duty}"));
+        Ok(())
+    }
+}
+
+/// [`EncoderInput`] of the simulated leg.
+pub struct SimEncoders {
+    shared: Arc<Mutex<SimState>>,
+    now: Box<dyn Fn() -> u64 + Send>,
+    encoders: [Encoder; JOINT_COUNT],
+    motor_inverted: [bool; JOINT_COUNT],
+    rng: Prng,
+    noise_std_counts: f64,
+    ideal: bool,
+}
+
+impl EncoderInput for SimEncoders {
+    fn read_all(&mut self) -> Result<[EncoderSample; JOINT_COUNT], HardwareError> {
+        let t = (self.now)();
+        let mut s = self.shared.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(t0) = s.last_sample_nanos {
+            let dt_nanos = t.saturating_sub(t0);
+            if dt_nanos > 0 {
+                let duty =
+                    Vector3::from_fn(|j, _| s.bridges[j].applied_duty(self.motor_inverted[j]));
+                let steps = dt_nanos.div_ceil(s.max_step_nanos).max(1);
+                let h = dt_nanos as f64 * 1e-9 / steps as f64;
+                for _ in 0..steps {
+                    s.state = s
+                        .plant
+                        .step_rk4(&s.state, &Command::Duty(duty), h)
+                        .map_err(|e| HardwareError::Unavailable {
+                            backend: "sim",
+                            reason: format!("plant integration failed: {e}"),
+                        })?;
+                }
+            }
+        }
+        s.last_sample_nanos = Some(t);
+        let q = s.state.q_rad;
+        drop(s);
+        Ok(std::array::from_fn(|j| {
+            let noise_rad = if self.noise_std_counts > 0.0 {
+                self.rng.gaussian() * self.noise_std_counts * self.encoders[j].resolution_rad()
+            } else {
+                0.0
+            };
+            EncoderSample {
+                raw_counts: self.encoders[j].counts_from_angle(q[j] + noise_rad),
+                sample_time_nanos: t,
+                illegal_transitions: 0,
+                missed_events: 0,
+                exact_angle_rad: self.ideal.then_some(q[j]),
+            }
+        }))
+    }
+}
+
+/// A virtual CLOCK_MONOTONIC for fast, repeatable sim runs: sleeping jumps
+/// straight to the deadline plus a seeded random wake-up delay.
+pub struct VirtualClock {
+    now: Arc<AtomicU64>,
+    rng: Prng,
+    jitter_std_nanos: f64,
+}
+
+impl VirtualClock {
+    /// Starts at the real CLOCK_MONOTONIC so log times look like a real run's.
+    pub fn new(seed: u64, jitter_std_nanos: f64) -> VirtualClock {
+        VirtualClock {
+            now: Arc::new(AtomicU64::new(monotonic_nanos())),
+            rng: Prng::new(seed ^ 0xC10C),
+            jitter_std_nanos,
+        }
+    }
+
+    /// A reader of this clock's time (for the encoders).
+    pub fn reader(&self) -> Box<dyn Fn() -> u64 + Send> {
+        let now = self.now.clone();
+        Box::new(move || now.load(Ordering::Acquire))
+    }
+}
+
+impl Clock for VirtualClock {
+    fn now_nanos(&self) -> u64 {
+        self.now.load(Ordering::Acquire)
+    }
+
+    fn sleep_until_nanos(&mut self, deadline_nanos: u64) {
+        // Wake-up delay: half-normal, never early (like a real scheduler).
+        let delay = (self.rng.gaussian() * self.jitter_std_nanos).abs() as u64;
+        let target = deadline_nanos + delay;
+        if target > self.now_nanos() {
+            self.now.store(target, Ordering::Release);
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! The simulated leg's TRUE parameters. They deliberately differ from the
+//! nominal ones the analyzer starts from (so a fit has something to find), and
+//! are drawn from the seed (so a run repeats). They are written to the file's
+//! `sim_truth` metadata.
+
+use std::collections::BTreeMap;
+
+use dynamics::{JointActuator, JointFriction, L298Driver, LegParams};
+
+use super::prng::Prng;
+use crate::log_format::*;
+use crate::{Config, JOINT_COUNT};
+
+/// Switches for the sim's imperfections.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimOptions {
+    pub seed: u64,
+    /// No noise, no timing jitter, no quantisation in the logged angle.
+    pub ideal: bool,
+    /// Std of Gaussian noise added to the angle before quantisation, in counts.
+    pub encoder_noise_std_counts: f64,
+    /// Std of the extra wake-up delay of a virtual-clock tick, ns.
+    pub timing_jitter_std_nanos: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            seed: 1,
+            ideal: false,
+            encoder_noise_std_counts: 0.0,
+            timing_jitter_std_nanos: 20_000.0,
+        }
+    }
+}
+
+/// The plant the sim integrates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimTruth {
+    pub leg: LegParams,
+    pub actuators: [JointActuator; JOINT_COUNT],
+    pub options: SimOptions,
+    /// Initial joint angles (the leg starts at rest here; counts start at 0).
+    pub initial_q_rad: [f64; JOINT_COUNT],
+}
+
+/// `value × (1 ± U(lo, hi))`: always off nominal by at least `lo`.
+fn off_nominal(rng: &mut Prng, value: f64, lo: f64, hi: f64) -> f64 {
+    value * (1.0 + rng.sign() * rng.range(lo, hi))
+}
+
+impl SimTruth {
+    /// Perturbs the nominal model from `config` with the seed.
+    pub fn from_config(config: &Config, nominal_leg: LegParams, options: SimOptions) -> SimTruth {
+        let mut rng = Prng::new(options.seed);
+        let leg = LegParams {
+            m1_kg: off_nominal(&mut rng, nominal_leg.m1_kg, 0.02, 0.05),
+            m2_kg: off_nominal(&mut rng, nominal_leg.m2_kg, 0.02, 0.05),
+            m3_kg: off_nominal(&mut rng, nominal_leg.m3_kg, 0.02, 0.05),
+            ..nominal_leg
+        };
+        let actuators = std::array::from_fn(|j| {
+            let jc = &config.joints[j];
+            let mut motor = jc.motor.gear_motor(jc.gear_ratio);
+            // Armature (rotor inertia) is the least known number: ±15–30 %.
+            motor.rotor_inertia_kg_m2 = off_nominal(&mut rng, motor.rotor_inertia_kg_m2, 0.15, 0.3);
+            motor.resistance_ohm = off_nominal(&mut rng, motor.resistance_ohm, 0.03, 0.08);
+            let nominal_driver = L298Driver::default();
+            let driver = L298Driver {
+                supply_voltage_v: config.robot.supply_voltage_v,
+                drop_offset_v: nominal_driver.drop_offset_v + rng.range(0.1, 0.3),
+                ..nominal_driver
+            };
+            // Nominal joint friction is zero; the real joint has some.
+            let friction = JointFriction {
+                coulomb_nm: rng.range(0.02, 0.06),
+                viscous_nm_s_per_rad: rng.range(0.005, 0.02),
+                ..JointFriction::default()
+            };
+            JointActuator {
+                motor,
+                driver,
+                friction,
+            }
+        });
+        SimTruth {
+            leg,
+            actuators,
+            options,
+            initial_q_rad: [0.0; JOINT_COUNT],
+        }
+    }
+
+    /// The `sim_truth` metadata record.
+    pub fn metadata(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        let mut put = |k: &str, v: String| {
+            m.insert(k.to_string(), v);
+        };
+        put(KEY_SEED, self.options.seed.to_string());
+        put(KEY_SIM_IDEAL, self.options.ideal.to_string());
+        put(
+            KEY_MODEL,
+            "dynamics::SpatialLeg + JointActuator per joint".into(),
+        );
+        put(
+            KEY_INTEGRATOR,
+            "one RK4 step per tick over the logged sample-time interval, duty held".into(),
+        );
+        put(
+            KEY_TIMING_JITTER_NANOS,
+            self.options.timing_jitter_std_nanos.to_string(),
+        );
+        put(
+            KEY_ENCODER_NOISE_STD_COUNTS,
+            self.options.encoder_noise_std_counts.to_string(),
+        );
+        put(KEY_INITIAL_Q_RAD, format!("{:?}", self.initial_q_rad));
+        put(KEY_LEG_D_M, self.leg.d_m.to_string());
+        put(KEY_LEG_L2_M, self.leg.l2_m.to_string());
+        put(KEY_LEG_L3_M, self.leg.l3_m.to_string());
+        put(KEY_LEG_M1_KG, self.leg.m1_kg.to_string());
+        put(KEY_LEG_M2_KG, self.leg.m2_kg.to_string());
+        put(KEY_LEG_M3_KG, self.leg.m3_kg.to_string());
+        put(KEY_GRAVITY_M_S2, self.leg.gravity_m_s2.to_string());
+        for (j, a) in self.actuators.iter().enumerate() {
+            actuator_metadata(&mut m, j, a);
+        }
+        m
+    }
+}
+
+/// Motor, driver and friction keys of one joint (shared by `robot` and `sim_truth`).
+pub fn actuator_metadata(m: &mut BTreeMap<String, String>, j: usize, a: &JointActuator) {
+    let mut put = |f: &str, v: f64| {
+        m.insert(joint_key(j, f), v.to_string());
+    };
+    put(JF_RESISTANCE_OHM, a.motor.resistance_ohm);
+    put(
+        JF_TORQUE_CONSTANT_NM_PER_A,
+        a.motor.torque_constant_nm_per_a,
+    );
+    put(JF_GEAR_RATIO, a.motor.gear_ratio);
+    put(JF_EFFICIENCY, a.motor.efficiency);
+    put(JF_NO_LOAD_CURRENT_A, a.motor.no_load_current_a);
+    put(JF_ROTOR_INERTIA_KG_M2, a.motor.rotor_inertia_kg_m2);
+    put(JF_COULOMB_NM, a.friction.coulomb_nm);
+    put(JF_VISCOUS_NM_S_PER_RAD, a.friction.viscous_nm_s_per_rad);
+    put(JF_FRICTION_SMOOTHING_RAD_S, a.friction.smoothing_rad_s);
+    put(JF_SUPPLY_VOLTAGE_V, a.driver.supply_voltage_v);
+    put(JF_DROP_OFFSET_V, a.driver.drop_offset_v);
+    put(JF_DROP_RESISTANCE_OHM, a.driver.drop_resistance_ohm);
+    m.insert(joint_key(j, JF_DECAY), format!("{:?}", a.driver.decay));
+}

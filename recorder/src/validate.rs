@@ -1,0 +1,145 @@
+//! Validation of a parsed [`Config`]: everything that could make the hardware
+//! misbehave is checked here, before the backend opens a single pin.
+
+use std::collections::BTreeMap;
+
+use crate::{Config, ConfigError, JOINT_COUNT};
+
+/// Highest loop rate the recorder supports (the 1 kHz ceiling).
+pub const MAX_LOOP_RATE_HZ: f64 = 1000.0;
+
+/// Pins that must never be driven: the HAT ID EEPROM, I2C and the UART console.
+fn reserved_reason(pin: u8) -> Option<&'static str> {
+    match pin {
+        0 | 1 => Some("HAT ID EEPROM (ID_SD/ID_SC)"),
+        2 | 3 => Some("I2C1 SDA/SCL"),
+        14 | 15 => Some("UART TXD/RXD"),
+        _ => None,
+    }
+}
+
+impl Config {
+    /// Checks the whole configuration; the first problem found is returned.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.joints.len() != JOINT_COUNT {
+            return Err(ConfigError::JointCount {
+                expected: JOINT_COUNT,
+                found: self.joints.len(),
+            });
+        }
+        if !(self.loop_rate_hz > 0.0 && self.loop_rate_hz <= MAX_LOOP_RATE_HZ) {
+            return Err(ConfigError::LoopRateOutOfRange {
+                key: "loop_rate_hz".into(),
+                value: self.loop_rate_hz,
+                max_hz: MAX_LOOP_RATE_HZ,
+            });
+        }
+        check_duty_limit("duty_limit", self.duty_limit)?;
+        positive("pwm_frequency_hz", self.pwm_frequency_hz)?;
+        positive("flush_interval_secs", self.flush_interval_secs)?;
+        positive("watchdog_timeout_secs", self.watchdog_timeout_secs)?;
+        non_negative("viz_rate_hz", self.viz_rate_hz)?;
+        positive("robot.supply_voltage_v", self.robot.supply_voltage_v)?;
+        if !matches!(self.robot.preset.as_str(), "si" | "paper") {
+            return Err(ConfigError::UnknownChoice {
+                key: "robot.preset".into(),
+                value: self.robot.preset.clone(),
+                allowed: "\"si\", \"paper\"",
+            });
+        }
+        non_negative("hold.kp_duty_per_rad", self.hold.kp_duty_per_rad)?;
+        non_negative("hold.ki_duty_per_rad_s", self.hold.ki_duty_per_rad_s)?;
+        non_negative("hold.kd_duty_s_per_rad", self.hold.kd_duty_s_per_rad)?;
+
+        let mut used: BTreeMap<u8, String> = BTreeMap::new();
+        for (index, joint) in self.joints.iter().enumerate() {
+            let prefix = format!("joints[{index}]");
+            let pins = [
+                ("en_pin", joint.en_pin),
+                ("in1_pin", joint.in1_pin),
+                ("in2_pin", joint.in2_pin),
+                ("encoder_a_pin", joint.encoder_a_pin),
+                ("encoder_b_pin", joint.encoder_b_pin),
+            ];
+            for (name, pin) in pins {
+                let key = format!("{prefix}.{name}");
+                if let Some(reason) = reserved_reason(pin) {
+                    return Err(ConfigError::PinReserved { key, pin, reason });
+                }
+                if pin > 27 {
+                    return Err(ConfigError::PinOutOfRange { key, pin });
+                }
+                if let Some(first_key) = used.get(&pin) {
+                    return Err(ConfigError::PinReused {
+                        pin,
+                        first_key: first_key.clone(),
+                        second_key: key,
+                    });
+                }
+                used.insert(pin, key);
+            }
+            if joint.encoder_cycles_per_rev == 0 {
+                return Err(ConfigError::EncoderCyclesZero {
+                    key: format!("{prefix}.encoder_cycles_per_rev"),
+                    value: joint.encoder_cycles_per_rev,
+                });
+            }
+            positive(&format!("{prefix}.gear_ratio"), joint.gear_ratio)?;
+            let m = &joint.motor;
+            positive(&format!("{prefix}.motor.resistance_ohm"), m.resistance_ohm)?;
+            positive(
+                &format!("{prefix}.motor.torque_constant_nm_per_a"),
+                m.torque_constant_nm_per_a,
+            )?;
+            if !(m.efficiency > 0.0 && m.efficiency <= 1.0) {
+                return Err(ConfigError::FractionOutOfRange {
+                    key: format!("{prefix}.motor.efficiency"),
+                    value: m.efficiency,
+                });
+            }
+            non_negative(
+                &format!("{prefix}.motor.no_load_current_a"),
+                m.no_load_current_a,
+            )?;
+            non_negative(
+                &format!("{prefix}.motor.rotor_inertia_kg_m2"),
+                m.rotor_inertia_kg_m2,
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks a duty limit (config key or `--max-duty`) is in (0, 1].
+pub fn check_duty_limit(key: &str, value: f64) -> Result<(), ConfigError> {
+    if value > 0.0 && value <= 1.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::FractionOutOfRange {
+            key: key.into(),
+            value,
+        })
+    }
+}
+
+fn positive(key: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::NotPositive {
+            key: key.into(),
+            value,
+        })
+    }
+}
+
+fn non_negative(key: &str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::Negative {
+            key: key.into(),
+            value,
+        })
+    }
+}
