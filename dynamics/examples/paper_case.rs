@@ -12,11 +12,18 @@ use dynamics::{
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let rtol: f64 = args.next().map_or(1e-10, |s| s.parse().expect("RTOL is a number"));
-    let repeats: usize = args.next().map_or(101, |s| s.parse().expect("REPEATS is a count"));
+    let rtol: f64 = args
+        .next()
+        .map_or(1e-10, |s| s.parse().expect("RTOL is a number"));
+    let repeats: usize = args
+        .next()
+        .map_or(101, |s| s.parse().expect("REPEATS is a count"));
     let sim = Simulation {
         plant: Plant::rigid(PlanarLeg::new(LegParams::paper())),
-        initial: LegState::new(Vector3::new(0.0, -std::f64::consts::PI, 0.0), Vector3::zeros()),
+        initial: LegState::new(
+            Vector3::new(0.0, -std::f64::consts::PI, 0.0),
+            Vector3::zeros(),
+        ),
         start_secs: 0.0,
         commands: CommandSchedule::Constant(Command::Torque(Vector3::zeros())),
         integrator: Integrator::Dopri5(Dopri5Options::with_rtol(rtol)),

@@ -93,7 +93,9 @@ pub trait LegModel {
         qd_rad_s: &Vector3<f64>,
         tau_nm: &Vector3<f64>,
     ) -> Vector3<f64> {
-        self.forward_dynamics_with_armature(q_rad, qd_rad_s, tau_nm, &Vector3::zeros())
+        let terms = self.dynamics_terms(q_rad, qd_rad_s);
+        let rhs = tau_nm - terms.coriolis_torque_nm - terms.gravity_torque_nm;
+        solve_spd(&terms.mass_matrix, &rhs)
     }
 
     /// Forward dynamics with extra inertia on M's diagonal (the drives' reflected rotor inertia

@@ -11,6 +11,10 @@
 //!
 //! SI units and radians throughout. This crate does no I/O.
 
+// `!(x > 0.0)` is how this crate rejects NaN along with the out-of-range values; `partial_cmp`
+// would hide that.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod actuator;
 mod encoder;
 mod error;
@@ -23,6 +27,7 @@ mod quadruped;
 mod simulate;
 mod spatial;
 mod trig;
+mod trig_table;
 
 pub use actuator::{DecayMode, GearMotor, JointActuator, JointFriction, L298Driver, rpm_to_rad_s};
 pub use encoder::Encoder;

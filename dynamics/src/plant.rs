@@ -138,9 +138,16 @@ impl<M: LegModel> Plant<M> {
     /// (see [`Plant::check`]); an unsuitable one gives NaN, which the integrators report.
     pub fn derivative(&self, x: &SVector<f64, 6>, command: &Command) -> SVector<f64, 6> {
         let state = LegState::from_vector(x);
-        let qdd = self
-            .acceleration(&state, command)
-            .unwrap_or_else(|_| Vector3::repeat(f64::NAN));
+        let qdd = match (command, &self.actuators) {
+            // The rigid model under torque: the paper's case, and the hot path of its benchmark.
+            (Command::Torque(tau), None) => {
+                self.model
+                    .forward_dynamics(&state.q_rad, &state.qd_rad_s, tau)
+            }
+            _ => self
+                .acceleration(&state, command)
+                .unwrap_or_else(|_| Vector3::repeat(f64::NAN)),
+        };
         SVector::<f64, 6>::from_fn(|i, _| if i < 3 { x[i + 3] } else { qdd[i - 3] })
     }
 

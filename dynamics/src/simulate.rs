@@ -102,10 +102,10 @@ impl<M: LegModel> Simulation<M> {
     /// hold interval by hold interval and never steps across a change.
     pub fn run(&self, output_times_secs: &[f64]) -> Result<Trajectory, SimError> {
         self.commands.validate(&self.plant)?;
-        if let Integrator::Rk4 { dt_secs } = self.integrator {
-            if !(dt_secs > 0.0 && dt_secs.is_finite()) {
-                return Err(SimError::InvalidStep { step_secs: dt_secs });
-            }
+        if let Integrator::Rk4 { dt_secs } = self.integrator
+            && !(dt_secs > 0.0 && dt_secs.is_finite())
+        {
+            return Err(SimError::InvalidStep { step_secs: dt_secs });
         }
         let mut previous = self.start_secs;
         for (index, &t) in output_times_secs.iter().enumerate() {

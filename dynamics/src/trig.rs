@@ -2,17 +2,21 @@
 //!
 //! The model needs three sin/cos pairs per evaluation and `f64::sin_cos` calls libm's `sin`
 //! and `cos` separately; that alone took most of a forward-dynamics call. Here: reduce by
-//! multiples of π/2 with a three-part π/2 (Cody-Waite), then evaluate the Taylor series of sin
-//! and cos on [−π/4, π/4] to the 15th/16th power, where the first omitted terms are below
-//! (π/4)^17/17! ≈ 5e-17 and (π/4)^18/18! ≈ 2e-18. Accurate to a few ulp for |x| ≤ 1e5 rad; beyond, libm is used.
+//! multiples of π/32 with a three-part π/32 (Cody-Waite), so x = k·π/32 + r with |r| ≤ π/64;
+//! take sin and cos of k·π/32 from a table and those of r from their Taylor series, whose first
+//! omitted terms are below (π/64)^9/9! ≈ 4e-18 and (π/64)^10/10! ≈ 2e-20; then
+//! sin x = S_k·cos r + C_k·sin r and cos x = C_k·cos r − S_k·sin r. Accurate to a few ulp for
+//! |x| ≤ 1e5 rad; beyond, libm is used.
 
-use std::f64::consts::FRAC_2_PI;
+use std::f64::consts::PI;
 
-// π/2 = P1 + P2 + P3, P1 and P2 with trailing zero bits so k·P1 and k·P2 are exact for the
-// k this range needs (|k| < 2^17).
-const P1: f64 = 1.570_796_326_734_125_6; // 0x3FF921FB54400000
-const P2: f64 = 6.077_100_506_303_966e-11; // 0x3DD0B4611A600000
-const P3: f64 = 2.022_266_248_795_950_6e-21; // 0x3BA3198A2E037073
+use crate::trig_table::{COS_J_PI_32, SIN_J_PI_32};
+
+// π/32 = (P1 + P2 + P3)/16 with π/2 = P1 + P2 + P3; P1 and P2 end in zero bits, so k·P1 and k·P2
+// are exact for |k| < 2^20 (|x| ≤ 1e5), and dividing by 16 is exact.
+const P1: f64 = 1.570_796_326_734_125_6 / 16.0; // 0x3FF921FB54400000 / 16
+const P2: f64 = 6.077_100_506_303_966e-11 / 16.0; // 0x3DD0B4611A600000 / 16
+const P3: f64 = 2.022_266_248_795_950_6e-21 / 16.0; // 0x3BA3198A2E037073 / 16
 
 /// `(sin x, cos x)`.
 #[inline]
@@ -23,35 +27,14 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     // Round to the nearest integer by the 1.5·2^52 trick: `f64::round` is a libm call on the
     // baseline x86-64 target (no SSE4.1).
     const ROUNDER: f64 = 6_755_399_441_055_744.0;
-    let k = (x * FRAC_2_PI + ROUNDER) - ROUNDER;
+    let k = (x * (32.0 / PI) + ROUNDER) - ROUNDER;
     let r = ((x - k * P1) - k * P2) - k * P3;
     let r2 = r * r;
-    // Horner forms of the Taylor series: sin r = r·(1 − r²/3! + r⁴/5! − …), cos r = 1 − r²/2! + …
-    let s = r
-        * (1.0
-            + r2 * (-1.0 / 6.0
-                + r2 * (1.0 / 120.0
-                    + r2 * (-1.0 / 5040.0
-                        + r2 * (1.0 / 362_880.0
-                            + r2 * (-1.0 / 39_916_800.0
-                                + r2 * (1.0 / 6_227_020_800.0
-                                    + r2 * (-1.0 / 1_307_674_368_000.0))))))));
-    let c = 1.0
-        + r2 * (-0.5
-            + r2 * (1.0 / 24.0
-                + r2 * (-1.0 / 720.0
-                    + r2 * (1.0 / 40_320.0
-                        + r2 * (-1.0 / 3_628_800.0
-                            + r2 * (1.0 / 479_001_600.0
-                                + r2 * (-1.0 / 87_178_291_200.0
-                                    + r2 * (1.0 / 20_922_789_888_000.0))))))));
-    // Quadrant q = k mod 4: sin(r + qπ/2) = (s, c, −s, −c)[q], cos = (c, −s, −c, s)[q];
-    // without branches, which the integrators would mispredict.
-    let q = (k as i64) & 3;
-    let (a, b) = if q & 1 == 1 { (c, s) } else { (s, c) };
-    let sin_sign = 1.0 - 2.0 * (q >> 1) as f64;
-    let cos_sign = 1.0 - 2.0 * ((q ^ (q >> 1)) & 1) as f64;
-    (a * sin_sign, b * cos_sign)
+    let sin_r = r * (1.0 + r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0 + r2 * (-1.0 / 5040.0))));
+    let cos_r = 1.0 + r2 * (-0.5 + r2 * (1.0 / 24.0 + r2 * (-1.0 / 720.0 + r2 * (1.0 / 40_320.0))));
+    let j = ((k as i64) & 63) as usize;
+    let (s, c) = (SIN_J_PI_32[j], COS_J_PI_32[j]);
+    (s * cos_r + c * sin_r, c * cos_r - s * sin_r)
 }
 
 #[cfg(test)]
@@ -74,7 +57,7 @@ mod tests {
             -1e-8,
             std::f64::consts::FRAC_PI_4,
             25.2395,
-            -3.141_592_653_589_793,
+            -std::f64::consts::PI,
         ] {
             let (s, c) = sin_cos(x);
             worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());

@@ -115,15 +115,15 @@ impl SimulateArgs {
         if !(self.rtol > 0.0 && self.rtol < 1.0) {
             bail!("--rtol must be in (0, 1), got {}", self.rtol);
         }
-        if let Some(d) = self.duty {
-            if d.iter().any(|x| x.abs() > 1.0) {
-                bail!(
-                    "--duty must be within [−1, 1] per joint, got {},{},{}",
-                    d[0],
-                    d[1],
-                    d[2]
-                );
-            }
+        if let Some(d) = self.duty
+            && d.iter().any(|x| x.abs() > 1.0)
+        {
+            bail!(
+                "--duty must be within [−1, 1] per joint, got {},{},{}",
+                d[0],
+                d[1],
+                d[2]
+            );
         }
         Ok(())
     }
