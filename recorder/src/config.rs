@@ -168,14 +168,16 @@ fn default_preset() -> String {
 fn default_supply_voltage_v() -> f64 {
     12.0
 }
+// Tuned on the sim leg: the hip-roll joint carries the whole leg, so the
+// integral term supplies ~0.35 duty of gravity hold within about a second.
 fn default_kp() -> f64 {
-    2.0
+    5.0
 }
 fn default_ki() -> f64 {
-    0.5
+    5.0
 }
 fn default_kd() -> f64 {
-    0.05
+    0.02
 }
 
 impl Default for RobotConfig {

@@ -14,9 +14,10 @@ use crate::{
 /// the log keeps sim replay exact, and the short mantissa compresses well.
 pub const DUTY_STEP: f64 = 1.0 / 65536.0;
 
-/// Rounds a duty to the nearest multiple of [`DUTY_STEP`].
+/// Rounds a duty towards zero to a multiple of [`DUTY_STEP`] (towards zero,
+/// so a clamped duty never ends up above the limit).
 pub fn quantise_duty(duty: f64) -> f64 {
-    (duty / DUTY_STEP).round() * DUTY_STEP
+    (duty / DUTY_STEP).trunc() * DUTY_STEP
 }
 
 /// Calibration the loop needs per joint.

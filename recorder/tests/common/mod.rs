@@ -1,0 +1,60 @@
+//! Helpers for the process-level tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn recorder() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_recorder"))
+}
+
+/// A fresh directory per test.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("recorder-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn run_ok(cmd: &mut Command) -> Output {
+    let out = cmd.output().expect("run recorder");
+    assert!(
+        out.status.success(),
+        "recorder failed: {}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Final EN duty and IN levels per motor pin from a sim pin log
+/// (`duty PIN D` / `level PIN 0|1` lines).
+pub fn last_pin_values(log: &Path) -> std::collections::BTreeMap<u8, f64> {
+    let text = std::fs::read_to_string(log).expect("pin log");
+    let mut last = std::collections::BTreeMap::new();
+    for line in text.lines() {
+        let parts: Vec<&str> = line.split_whitespace().collect();
+        assert_eq!(parts.len(), 3, "bad pin log line {line:?}");
+        last.insert(parts[1].parse().unwrap(), parts[2].parse().unwrap());
+    }
+    last
+}
+
+/// Every motor pin of the default map (EN 12/13/18, IN 22/23/24/25/20/21)
+/// was last written 0: duty 0 and direction low.
+pub fn assert_motors_off(log: &Path) {
+    let last = last_pin_values(log);
+    for pin in [12u8, 13, 18, 22, 23, 24, 25, 20, 21] {
+        assert_eq!(last.get(&pin), Some(&0.0), "pin {pin} last write: {last:?}");
+    }
+}
+
+/// Last non-zero activity existed (the motors really ran before the exit).
+pub fn assert_some_duty_was_nonzero(log: &Path) {
+    let text = std::fs::read_to_string(log).unwrap();
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with("duty") && !l.ends_with(" 0")),
+        "the motors never ran: the test would prove nothing"
+    );
+}

@@ -1,0 +1,178 @@
+//! Config parsing and validation: each rejected case names its key and value.
+
+use recorder::{Config, ConfigError};
+
+fn with(edit: &str) -> String {
+    // The default config as TOML, with one line replaced or appended.
+    let base = Config::default().to_toml_string();
+    let key = edit.split('=').next().unwrap().trim();
+    let mut found = false;
+    let mut out: Vec<String> = base
+        .lines()
+        .map(|l| {
+            if !found && l.split('=').next().map(str::trim) == Some(key) {
+                found = true;
+                edit.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    if !found {
+        out.insert(0, edit.to_string());
+    }
+    out.join("\n")
+}
+
+#[test]
+fn default_config_round_trips_and_validates() {
+    let text = Config::default().to_toml_string();
+    let parsed = Config::from_toml_str(&text).unwrap();
+    assert_eq!(parsed, Config::default());
+    // The default BCM map.
+    let pins: Vec<[u8; 5]> = parsed
+        .joints
+        .iter()
+        .map(|j| {
+            [
+                j.en_pin,
+                j.in1_pin,
+                j.in2_pin,
+                j.encoder_a_pin,
+                j.encoder_b_pin,
+            ]
+        })
+        .collect();
+    assert_eq!(
+        pins,
+        vec![
+            [12, 22, 23, 5, 6],
+            [13, 24, 25, 16, 17],
+            [18, 20, 21, 26, 27]
+        ]
+    );
+    assert_eq!(parsed.loop_rate_hz, 500.0);
+    assert!(parsed.flush_interval_secs <= 0.5);
+    // Pololu "64 CPR" = 16 cycles: 3200 counts per output rev at 50:1.
+    assert_eq!(parsed.joints[0].counts_per_output_rev(), 3200.0);
+}
+
+#[test]
+fn empty_file_is_the_default() {
+    assert_eq!(Config::from_toml_str("").unwrap(), Config::default());
+}
+
+#[test]
+fn unknown_key_is_rejected_with_its_name() {
+    let err = Config::from_toml_str("loop_rate = 500\n").unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("loop_rate"), "{msg}");
+    let err = Config::from_toml_str(&with("en_pn = 12")).unwrap_err();
+    assert!(err.to_string().contains("en_pn"), "{err}");
+}
+
+#[test]
+fn reused_pin_names_both_keys() {
+    let mut c = Config::default();
+    c.joints[2].encoder_b_pin = 22; // M1's IN1
+    assert_eq!(
+        c.validate().unwrap_err(),
+        ConfigError::PinReused {
+            pin: 22,
+            first_key: "joints[0].in1_pin".into(),
+            second_key: "joints[2].encoder_b_pin".into()
+        }
+    );
+}
+
+#[test]
+fn reserved_pins_are_rejected() {
+    for pin in [0u8, 1, 2, 3, 14, 15] {
+        let mut c = Config::default();
+        c.joints[1].in2_pin = pin;
+        match c.validate().unwrap_err() {
+            ConfigError::PinReserved { key, pin: p, .. } => {
+                assert_eq!((key.as_str(), p), ("joints[1].in2_pin", pin))
+            }
+            other => panic!("pin {pin}: {other:?}"),
+        }
+    }
+    let mut c = Config::default();
+    c.joints[0].en_pin = 28;
+    assert!(matches!(
+        c.validate(),
+        Err(ConfigError::PinOutOfRange { pin: 28, .. })
+    ));
+}
+
+#[test]
+fn encoder_cycles_zero_is_rejected() {
+    let mut c = Config::default();
+    c.joints[2].encoder_cycles_per_rev = 0;
+    let err = c.validate().unwrap_err();
+    assert!(
+        err.to_string().contains("joints[2].encoder_cycles_per_rev"),
+        "{err}"
+    );
+}
+
+#[test]
+fn duty_limit_must_be_in_zero_one() {
+    for bad in [0.0, -0.1, 1.01, f64::NAN] {
+        let c = Config {
+            duty_limit: bad,
+            ..Config::default()
+        };
+        let err = c.validate().unwrap_err();
+        assert!(
+            matches!(err, ConfigError::FractionOutOfRange { ref key, .. } if key == "duty_limit"),
+            "{bad}: {err}"
+        );
+    }
+    for good in [1.0, 0.01] {
+        let c = Config {
+            duty_limit: good,
+            ..Config::default()
+        };
+        c.validate().unwrap();
+    }
+}
+
+#[test]
+fn loop_rate_must_be_in_zero_to_1khz() {
+    for bad in [0.0, -5.0, 1000.5, f64::INFINITY] {
+        let c = Config {
+            loop_rate_hz: bad,
+            ..Config::default()
+        };
+        assert!(
+            matches!(c.validate(), Err(ConfigError::LoopRateOutOfRange { .. })),
+            "{bad}"
+        );
+    }
+    Config {
+        loop_rate_hz: 1000.0,
+        ..Config::default()
+    }
+    .validate()
+    .unwrap();
+}
+
+#[test]
+fn joint_count_must_be_three() {
+    let mut c = Config::default();
+    c.joints.pop();
+    assert_eq!(
+        c.validate(),
+        Err(ConfigError::JointCount {
+            expected: 3,
+            found: 2
+        })
+    );
+}
+
+#[test]
+fn parse_error_in_a_value_mentions_the_value_type() {
+    let err = Config::from_toml_str("duty_limit = \"high\"\n").unwrap_err();
+    assert!(matches!(err, ConfigError::Parse(_)), "{err}");
+}

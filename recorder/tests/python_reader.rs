@@ -1,0 +1,42 @@
+//! The independent reader: PyPI `mcap` + `mcap-protobuf-support` decode every
+//! message with the schema stored in the file.
+
+mod common;
+use common::*;
+
+#[test]
+fn python_mcap_reader_decodes_every_message() {
+    let dir = temp_dir("python");
+    let out = dir.join("run.mcap");
+    run_ok(
+        recorder()
+            .args([
+                "--backend",
+                "sim",
+                "--sim-fast",
+                "--profile",
+                "chirp",
+                "--amplitude",
+                "0.4",
+            ])
+            .args(["--duration", "2", "--sim-noise-counts", "0.3"])
+            .arg("--out")
+            .arg(&out),
+    );
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/verify_mcap.py");
+    let res = std::process::Command::new("python3")
+        .arg(script)
+        .arg(&out)
+        .output()
+        .expect("python3 must be installed (see scripts: pip install mcap mcap-protobuf-support)");
+    let stdout = String::from_utf8_lossy(&res.stdout);
+    assert!(
+        res.status.success(),
+        "verify_mcap.py failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&res.stderr)
+    );
+    // 1000 ticks, 100 transforms (50 Hz), 20 loop windows.
+    assert!(stdout.contains("/leg/joints 1000"), "{stdout}");
+    assert!(stdout.contains("/tf 100"), "{stdout}");
+    assert!(stdout.contains("/leg/loop 20"), "{stdout}");
+}

@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""Independent check of a recorder MCAP file.
+
+Reads every message with the PyPI `mcap` reader and decodes it with the
+protobuf schema stored in the file (`mcap-protobuf-support`), so nothing of
+the Rust code is trusted. Prints "<topic> <count>" per topic; exits non-zero
+on any problem.
+"""
+import math
+import sys
+
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+EXPECTED = {
+    "/leg/joints": "legjoints.LegJoints",
+    "/leg/loop": "loopdiagnostics.LoopDiagnostics",
+    "/tf": "foxglove.FrameTransforms",
+}
+METADATA = {"recorder", "robot", "calibration", "run_end"}
+
+
+def fail(msg):
+    print(f"FAIL: {msg}")
+    sys.exit(1)
+
+
+def main(path):
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        if summary is None:
+            fail("no summary section")
+        for ch in summary.channels.values():
+            schema = summary.schemas[ch.schema_id]
+            if EXPECTED.get(ch.topic) != schema.name:
+                fail(f"{ch.topic}: schema {schema.name}")
+            if ch.message_encoding != "protobuf" or schema.encoding != "protobuf":
+                fail(f"{ch.topic}: not protobuf")
+        counts = {}
+        last_tick = -1
+        last_time = 0
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic == "/leg/joints":
+                if decoded.tick != last_tick + 1:
+                    fail(f"tick {decoded.tick} after {last_tick}")
+                last_tick = decoded.tick
+                if message.log_time <= last_time:
+                    fail("log_time not increasing")
+                last_time = message.log_time
+                for field in ("duty", "counts", "sample_time_nanos", "q_rad"):
+                    if len(getattr(decoded, field)) != 3:
+                        fail(f"{field} has {len(getattr(decoded, field))} values")
+                if any(abs(d) > 1.0 for d in decoded.duty):
+                    fail(f"duty out of range {list(decoded.duty)}")
+            elif channel.topic == "/tf":
+                frames = [(t.parent_frame_id, t.child_frame_id) for t in decoded.transforms]
+                if frames != [("body", "hip"), ("hip", "thigh"), ("thigh", "knee"), ("knee", "foot")]:
+                    fail(f"frame chain {frames}")
+                for t in decoded.transforms:
+                    r = t.rotation
+                    if abs(math.sqrt(r.x**2 + r.y**2 + r.z**2 + r.w**2) - 1.0) > 1e-9:
+                        fail("rotation not a unit quaternion")
+        stats = summary.statistics
+        if sum(counts.values()) != stats.message_count:
+            fail(f"decoded {sum(counts.values())} of {stats.message_count} messages")
+        names = {m.name for m in reader.iter_metadata()}
+        if not METADATA <= names:
+            fail(f"metadata records {names}")
+        attachments = [a.name for a in reader.iter_attachments()]
+        if attachments != ["config.toml"]:
+            fail(f"attachments {attachments}")
+    for topic in sorted(counts):
+        print(topic, counts[topic])
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
