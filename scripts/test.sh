@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The one test command (README, .ci/run): installs what the tests need, runs every test of the
+# workspace, then cross-builds the recorder for the Pi and runs its tests under qemu-user.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
+export CARGO_TERM_COLOR="${CARGO_TERM_COLOR:-never}"
+
+scripts/setup.sh
+echo "== cargo test --workspace"
+cargo test --workspace --locked
+echo "== recorder for the Pi (cross-build, tests under qemu-user)"
+scripts/cross-pi.sh
