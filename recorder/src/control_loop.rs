@@ -224,7 +224,7 @@ pub fn run_loop(
             break ExitReason::WriterFailed;
         }
 
-        if settings.window_ticks > 0 && (tick + 1) % settings.window_ticks == 0 {
+        if settings.window_ticks > 0 && (tick + 1).is_multiple_of(settings.window_ticks) {
             let span = woke.saturating_sub(window_start_nanos).max(1) as f64 * 1e-9;
             window.tick = tick;
             window.log_time_nanos = woke;

@@ -390,18 +390,19 @@ impl WriterThread {
         self.joints = msg;
         result?;
         self.report.ticks_written += 1;
-        if self.tf_every > 0 && t.tick % self.tf_every == 0 {
-            if let Some(f) = self.transforms.as_mut() {
-                let tf = f(t.log_time_nanos, &t.q_rad);
-                let seq = self.report.messages_written;
-                self.write_encoded(
-                    &tf,
-                    self.channels.tf,
-                    seq,
-                    t.log_time_nanos,
-                    "FrameTransforms",
-                )?;
-            }
+        if self.tf_every > 0
+            && t.tick.is_multiple_of(self.tf_every)
+            && let Some(f) = self.transforms.as_mut()
+        {
+            let tf = f(t.log_time_nanos, &t.q_rad);
+            let seq = self.report.messages_written;
+            self.write_encoded(
+                &tf,
+                self.channels.tf,
+                seq,
+                t.log_time_nanos,
+                "FrameTransforms",
+            )?;
         }
         Ok(())
     }

@@ -199,13 +199,13 @@ impl CsvProfile {
                     fields.len()
                 )));
             }
-            if let Some((last_t, _)) = rows.last() {
-                if fields[0] <= *last_t {
-                    return Err(err(format!(
-                        "time {} does not increase (previous {last_t})",
-                        fields[0]
-                    )));
-                }
+            if let Some((last_t, _)) = rows.last()
+                && fields[0] <= *last_t
+            {
+                return Err(err(format!(
+                    "time {} does not increase (previous {last_t})",
+                    fields[0]
+                )));
             }
             rows.push((fields[0], [fields[1], fields[2], fields[3]]));
         }

@@ -23,6 +23,7 @@ fn spawn_realtime(dir: &std::path::Path, extra: &[&str]) -> Child {
             "3",
         ])
         .args(extra)
+        .args(realtime_args(dir))
         .arg("--out")
         .arg(dir.join("run.mcap"))
         .arg("--sim-pin-log")

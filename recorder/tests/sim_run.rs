@@ -42,11 +42,11 @@ fn sim_run_writes_every_channel_metadata_and_attachment() {
         assert_eq!(m.tick, k as u64);
         assert_eq!(m.duty.len(), 3);
         assert_eq!(*log_time, m.sample_time_nanos[0]);
-        for j in 0..JOINT_COUNT {
-            assert!(m.duty[j].abs() <= cfg.duty_limit + 1e-12);
+        for (j, moved) in moved.iter_mut().enumerate() {
+            assert!(m.duty[j].abs() <= cfg.duty_limit);
             let q = m.counts[j] as f64 / cfg.joints[j].counts_per_rad();
             assert_eq!(m.q_rad[j], q, "q_rad must be counts / counts_per_rad");
-            moved[j] |= m.counts[j] != 0;
+            *moved |= m.counts[j] != 0;
         }
     }
     assert_eq!(

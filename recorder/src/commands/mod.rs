@@ -22,7 +22,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Record a run (the same as giving the options without a subcommand).
-    Record(RecordArgs),
+    Record(Box<RecordArgs>),
     /// Switch every motor off (duty 0, direction pins low) from a fresh process.
     MotorsOff(motors_off::MotorsOffArgs),
     /// Print the built-in default configuration as TOML.
@@ -32,7 +32,7 @@ pub enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         None => record::run(cli.record),
-        Some(Command::Record(args)) => record::run(args),
+        Some(Command::Record(args)) => record::run(*args),
         Some(Command::MotorsOff(args)) => motors_off::run(args),
         Some(Command::DefaultConfig) => default_config::run(),
     }

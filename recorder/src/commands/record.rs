@@ -162,10 +162,10 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         }
         None => config.duty_limit,
     };
-    if let Some(d) = args.duration {
-        if !(d.is_finite() && d > 0.0) {
-            bail!("--duration {d} must be a positive number of seconds");
-        }
+    if let Some(d) = args.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        bail!("--duration {d} must be a positive number of seconds");
     }
     let amplitude = parse_joint_list("--amplitude", &args.amplitude)?;
     let frequency_hz = parse_joint_list("--frequency", &args.frequency)?;

@@ -4,8 +4,19 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The recorder binary; under `RECORDER_TEST_RUNNER` (e.g. "qemu-aarch64 -L
+/// /usr/aarch64-linux-gnu", set by scripts/cross-pi.sh) it runs through that.
 pub fn recorder() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_recorder"))
+    let bin = env!("CARGO_BIN_EXE_recorder");
+    match std::env::var("RECORDER_TEST_RUNNER") {
+        Ok(runner) if !runner.trim().is_empty() => {
+            let mut words = runner.split_whitespace();
+            let mut cmd = Command::new(words.next().unwrap());
+            cmd.args(words).arg(bin);
+            cmd
+        }
+        _ => Command::new(bin),
+    }
 }
 
 /// A fresh directory per test.
@@ -57,4 +68,24 @@ pub fn assert_some_duty_was_nonzero(log: &Path) {
             .any(|l| l.starts_with("duty") && !l.ends_with(" 0")),
         "the motors never ran: the test would prove nothing"
     );
+}
+
+/// True when the tests run the binary through qemu-user (scripts/cross-pi.sh).
+pub fn under_emulation() -> bool {
+    std::env::var("RECORDER_TEST_RUNNER").is_ok_and(|r| !r.trim().is_empty())
+}
+
+/// Extra arguments for real-time runs: under qemu, code translation causes
+/// start-up stalls of tens of ms, so the watchdog gets 1 s instead of 0.1 s.
+pub fn realtime_args(dir: &Path) -> Vec<std::ffi::OsString> {
+    if !under_emulation() {
+        return Vec::new();
+    }
+    let cfg = recorder::Config {
+        watchdog_timeout_secs: 1.0,
+        ..recorder::Config::default()
+    };
+    let path = dir.join("emulated.toml");
+    std::fs::write(&path, cfg.to_toml_string()).unwrap();
+    vec!["--config".into(), path.into_os_string()]
 }
