@@ -58,7 +58,13 @@ fn stderr_of(child: &mut Child) -> String {
 fn signal_test(signal: libc::c_int, name: &str) {
     let dir = temp_dir(name);
     let mut child = spawn_realtime(&dir, &[]);
-    std::thread::sleep(Duration::from_millis(800));
+    // Emulated start-up (qemu translating the binary) takes longer.
+    let (run_ms, min_ticks) = if under_emulation() {
+        (2000, 300)
+    } else {
+        (800, 200)
+    };
+    std::thread::sleep(Duration::from_millis(run_ms));
     // SAFETY: plain kill(2) on our own child's pid.
     assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
     let status = wait_with_timeout(&mut child, Duration::from_secs(10));
@@ -70,7 +76,7 @@ fn signal_test(signal: libc::c_int, name: &str) {
     // The file is finished, with a summary and the reason.
     let log = LogReader::open(dir.join("run.mcap")).unwrap();
     assert!(!log.truncated, "{name}: file not finished");
-    assert!(log.joints.len() > 200, "{} ticks", log.joints.len());
+    assert!(log.joints.len() > min_ticks, "{} ticks", log.joints.len());
     assert_eq!(log.meta(META_RUN_END, KEY_EXIT_REASON), Some(name));
     let summary = mcap::Summary::read(&std::fs::read(dir.join("run.mcap")).unwrap()).unwrap();
     assert!(summary.is_some_and(|s| s.stats.is_some_and(|st| st.message_count > 200)));
@@ -127,10 +133,13 @@ fn writer_panic_stops_the_motors() {
 #[test]
 fn stalled_loop_trips_the_watchdog() {
     let dir = temp_dir("stall");
-    let mut child = spawn_realtime(
-        &dir,
-        &["--duration", "5", "--inject-fault", "stall@300:400"],
-    );
+    // The stall must outlast the watchdog (1 s under emulation, see common).
+    let fault = if under_emulation() {
+        "stall@300:2500"
+    } else {
+        "stall@300:400"
+    };
+    let mut child = spawn_realtime(&dir, &["--duration", "5", "--inject-fault", fault]);
     let status = wait_with_timeout(&mut child, Duration::from_secs(20));
     let err = stderr_of(&mut child);
     assert!(!status.success());
@@ -225,7 +234,8 @@ fn kill_9_loses_at_most_the_flush_interval() {
     let log = LogReader::open(dir.join("run.mcap")).unwrap();
     assert!(log.truncated);
     // Start-up (< 0.5 s) + flush interval 0.25 s + slack: most ticks are on disk.
-    let expected_min = ((elapsed - 0.9) * 500.0) as usize;
+    let slack_secs = if under_emulation() { 1.5 } else { 0.9 };
+    let expected_min = ((elapsed - slack_secs) * 500.0) as usize;
     assert!(
         log.joints.len() >= expected_min,
         "{} ticks on disk after {elapsed:.2} s",
