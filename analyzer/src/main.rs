@@ -3,23 +3,63 @@
 //! `main` is the one place that prints an error and picks the exit code:
 //! 0 ok, 1 error, 2 usage (clap), 3 finished with data loss.
 
+mod aligned_table;
+mod analysis;
 mod cli;
 mod commands;
+mod error;
+mod metrics;
+mod model_params;
+mod recording;
+mod replay;
+mod report;
+mod viewer;
 
 use std::io::Write;
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::{CommandFactory, FromArgMatches};
 
-use crate::cli::{Cli, Command};
+use crate::cli::{Cli, Command, RERUN_SINK_ARGS};
+use crate::commands::analyze::SinkChoice;
+
+/// How a command ended, when it did not fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Everything was read and done.
+    Complete,
+    /// Done with what could be read; some input was lost (exit code 3).
+    DataLoss,
+}
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let outcome = match cli.command {
-        Command::Simulate(args) => commands::simulate::run(&args, &mut std::io::stdout().lock()),
+    let matches = Cli::command().get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
+    init_logging(cli.verbose);
+    let explicit = RERUN_SINK_ARGS
+        .iter()
+        .any(|id| matches.value_source(id) == Some(clap::parser::ValueSource::CommandLine));
+    let stdout = &mut std::io::stdout().lock();
+    let outcome = match &cli.command {
+        Some(Command::Simulate(args)) => {
+            commands::simulate::run(args, stdout).map(|()| Outcome::Complete)
+        }
+        Some(Command::Info(args)) => commands::info::run(args, stdout),
+        Some(Command::Recover(args)) => commands::recover::run(args),
+        None => {
+            if cli.analyze.input.is_none() {
+                let _ = Cli::command().print_help();
+                return ExitCode::from(2);
+            }
+            commands::analyze::run(&cli.analyze, SinkChoice { explicit }, stdout)
+        }
     };
     match outcome {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Outcome::Complete) => ExitCode::SUCCESS,
+        Ok(Outcome::DataLoss) => ExitCode::from(3),
         Err(error) => {
             // A closed pipe (`analyzer simulate | head`) is the reader's choice, not an error.
             if error
@@ -32,4 +72,17 @@ fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+fn init_logging(verbose: u8) {
+    let level = match verbose {
+        0 => log::LevelFilter::Warn,
+        1 => log::LevelFilter::Info,
+        _ => log::LevelFilter::Debug,
+    };
+    env_logger::Builder::new()
+        .filter_level(log::LevelFilter::Warn)
+        .filter_module("analyzer", level)
+        .format_timestamp_millis()
+        .init();
 }

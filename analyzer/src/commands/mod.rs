@@ -1,3 +1,6 @@
 //! One file per subcommand.
 
+pub mod analyze;
+pub mod info;
+pub mod recover;
 pub mod simulate;

@@ -1,0 +1,244 @@
+//! `analyzer run.mcap`: simulate the logged commands, compare with the measured leg, report,
+//! and show it all in Rerun.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use recorder::log_format::{
+    KEY_REALTIME_MINUS_MONOTONIC_NANOS, META_RECORDER, META_ROBOT, META_SIM_TRUTH,
+};
+
+use crate::Outcome;
+use crate::aligned_table;
+use crate::analysis::{self, AnalysisOptions};
+use crate::model_params::ModelParams;
+use crate::recording::Recording;
+use crate::report;
+use crate::viewer;
+
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// The recording to analyse (from `recorder --out`).
+    pub input: Option<PathBuf>,
+
+    /// Parameters to simulate with, laid over the file's nominal ones (TOML; keys as in the
+    /// file's `robot` metadata, e.g. `[leg] m2_kg = 0.37`).
+    #[arg(long, value_name = "FILE.toml")]
+    pub params: Option<PathBuf>,
+
+    /// Simulate with the sim plant's true parameters from the file (`sim_truth`) instead of the
+    /// nominal ones: the model is then the plant, and only noise, jitter and quantisation remain.
+    #[arg(long, conflicts_with = "params")]
+    pub true_params: bool,
+
+    /// Restart the prediction from the measured state this often, for the k-step-ahead error, s.
+    #[arg(long, value_name = "SECS", default_value_t = 0.5)]
+    pub horizon: f64,
+
+    /// Measurements used to fit the velocity at each restart, s.
+    #[arg(long, value_name = "SECS", default_value_t = 0.05)]
+    pub state_fit: f64,
+
+    /// Print the summary as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+
+    /// Write the aligned table (one row per tick) to a .parquet or .csv file.
+    #[arg(long, value_name = "FILE")]
+    pub export: Option<PathBuf>,
+
+    /// Do not log to Rerun at all (report only).
+    #[arg(long)]
+    pub no_rerun: bool,
+
+    #[command(flatten)]
+    pub rerun: rerun::clap::RerunArgs,
+}
+
+/// Whether the user chose a Rerun sink on the command line (else: spawn if a viewer can start,
+/// save next to the input if not).
+#[derive(Debug, Clone, Copy)]
+pub struct SinkChoice {
+    pub explicit: bool,
+}
+
+pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result<Outcome> {
+    let Some(input) = &args.input else {
+        bail!("no recording given: `analyzer RUN.mcap` (or `analyzer --help`)");
+    };
+    if !(args.horizon > 0.0 && args.horizon.is_finite()) {
+        bail!(
+            "--horizon must be a positive number of seconds, got {}",
+            args.horizon
+        );
+    }
+    if !(args.state_fit >= 0.0 && args.state_fit.is_finite()) {
+        bail!(
+            "--state-fit must be a number of seconds ≥ 0, got {}",
+            args.state_fit
+        );
+    }
+    let progress = Progress::new();
+    progress.stage("read", &format!("reading {}", input.display()));
+    let rec = Recording::open(input)?;
+    rec.require_joints()?;
+    let loss = report::describe_loss(&rec);
+    if let Some(why) = &loss {
+        eprintln!("warning: {why}");
+    }
+
+    let (params, source) = parameters(&rec, args)?;
+    progress.stage(
+        "simulate_align_metrics",
+        &format!("simulating {} ticks", rec.ticks.len()),
+    );
+    let a = analysis::analyse(
+        &rec,
+        &params,
+        AnalysisOptions {
+            horizon_secs: args.horizon,
+            state_fit_secs: args.state_fit,
+        },
+    )?;
+
+    if args.json {
+        report::print_json(out, &rec, &a, &source)?;
+    } else {
+        report::print_table(out, &rec, &a, &source)?;
+    }
+    if let Some(path) = &args.export {
+        progress.stage("export", &format!("writing {}", path.display()));
+        let mut df = aligned_table::aligned(&a)?;
+        aligned_table::export(&mut df, path)?;
+        eprintln!(
+            "wrote the aligned table ({} rows × {} columns) to {}",
+            df.height(),
+            df.width(),
+            path.display()
+        );
+    }
+    if !args.no_rerun {
+        progress.stage("rerun", "logging to Rerun");
+        let blueprint = viewer::blueprint(&a);
+        let wall = rec
+            .meta(META_RECORDER, KEY_REALTIME_MINUS_MONOTONIC_NANOS)
+            .and_then(|v| v.parse::<i64>().ok());
+        let rec_stream = if sink.explicit || viewer_can_start() {
+            let (stream, _guard) = args
+                .rerun
+                .init_with_blueprint("minibot_analyzer", blueprint)?;
+            stream
+        } else {
+            let rrd = input.with_extension("rrd");
+            let stream = rerun::RecordingStreamBuilder::new("minibot_analyzer")
+                .with_blueprint(blueprint)
+                .save(&rrd)
+                .with_context(|| format!("cannot write {}", rrd.display()))?;
+            eprintln!(
+                "no Rerun viewer can start here (no display, or no `rerun` on PATH): saved {} — open it with `rerun {}`",
+                rrd.display(),
+                rrd.display()
+            );
+            stream
+        };
+        viewer::log_analysis(&rec_stream, &a, wall)?;
+        rec_stream
+            .flush_blocking()
+            .context("flushing the Rerun stream")?;
+    }
+    progress.done();
+    Ok(if loss.is_some() {
+        Outcome::DataLoss
+    } else {
+        Outcome::Complete
+    })
+}
+
+fn parameters(rec: &Recording, args: &AnalyzeArgs) -> Result<(ModelParams, String)> {
+    let record = if args.true_params {
+        META_SIM_TRUTH
+    } else {
+        META_ROBOT
+    };
+    let values = rec.metadata.get(record).with_context(|| {
+        format!(
+            "{} has no `{record}` metadata record{}",
+            rec.path.display(),
+            if args.true_params {
+                " (only sim recordings carry the plant's true parameters)"
+            } else {
+                ""
+            }
+        )
+    })?;
+    let params = match &args.params {
+        Some(path) => (
+            ModelParams::with_overrides_from(values, path)?,
+            format!("{} over the file's `{record}`", path.display()),
+        ),
+        None => (
+            ModelParams::from_metadata(values, record)
+                .with_context(|| format!("in {}", rec.path.display()))?,
+            format!("the file's `{record}` record"),
+        ),
+    };
+    Ok(params)
+}
+
+/// A viewer can start when `rerun` is on PATH and there is a display to show it on.
+fn viewer_can_start() -> bool {
+    let on_path = std::env::var_os("PATH").is_some_and(|paths| {
+        std::env::split_paths(&paths).any(|dir| is_executable(&dir.join("rerun")))
+    });
+    let display = cfg!(not(target_os = "linux"))
+        || std::env::var_os("DISPLAY").is_some_and(|d| !d.is_empty())
+        || std::env::var_os("WAYLAND_DISPLAY").is_some_and(|d| !d.is_empty());
+    on_path && display
+}
+
+fn is_executable(path: &Path) -> bool {
+    path.is_file()
+}
+
+/// A one-line progress display on a terminal (silent in pipes and CI), and the time each stage
+/// took, logged at `-v` as `stage_secs name=…` lines the benchmark script reads.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    current: std::cell::RefCell<Option<(&'static str, std::time::Instant)>>,
+}
+
+impl Progress {
+    fn new() -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new_spinner();
+            bar.enable_steady_tick(std::time::Duration::from_millis(120));
+            bar
+        });
+        Self {
+            bar,
+            current: std::cell::RefCell::new(None),
+        }
+    }
+    fn stage(&self, name: &'static str, what: &str) {
+        self.finish_stage();
+        log::info!("{what}");
+        *self.current.borrow_mut() = Some((name, std::time::Instant::now()));
+        if let Some(bar) = &self.bar {
+            bar.set_message(what.to_owned());
+        }
+    }
+    fn finish_stage(&self) {
+        if let Some((name, start)) = self.current.borrow_mut().take() {
+            log::info!("stage_secs {name}={:.3}", start.elapsed().as_secs_f64());
+        }
+    }
+    fn done(&self) {
+        self.finish_stage();
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,173 @@
+//! `analyzer recover broken.mcap --out fixed.mcap`: rewrite a damaged or truncated recording as a
+//! complete MCAP file (summary, index, footer) with every record that could be read: schemas,
+//! channels, messages, metadata and attachments. A `recovered` metadata record says what was lost.
+
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use mcap::records::{MessageHeader, Metadata, Record};
+
+use crate::Outcome;
+use crate::error::ReadError;
+use crate::recording::scan_records;
+
+#[derive(Debug, Args)]
+pub struct RecoverArgs {
+    /// The damaged or truncated recording.
+    pub input: PathBuf,
+    /// Where to write the repaired file (must differ from the input).
+    #[arg(long, short)]
+    pub out: PathBuf,
+}
+
+pub fn run(args: &RecoverArgs) -> Result<Outcome> {
+    if args.out == args.input
+        || args.out.canonicalize().ok() == args.input.canonicalize().ok() && args.out.exists()
+    {
+        anyhow::bail!(
+            "--out {} is the input file; write the repaired copy elsewhere",
+            args.out.display()
+        );
+    }
+    let bytes = std::fs::read(&args.input)
+        .with_context(|| format!("cannot read {}", args.input.display()))?;
+    let summary = rewrite(&args.input, &bytes, &args.out)?;
+    eprintln!(
+        "recovered {} messages on {} channels, {} metadata records, {} attachments into {}",
+        summary.messages,
+        summary.channels,
+        summary.metadata,
+        summary.attachments,
+        args.out.display()
+    );
+    if summary.lost.is_empty() {
+        Ok(Outcome::Complete)
+    } else {
+        for why in &summary.lost {
+            eprintln!("warning: {}: {why}", args.input.display());
+        }
+        Ok(Outcome::DataLoss)
+    }
+}
+
+/// What a rewrite kept and lost.
+pub struct RecoverSummary {
+    pub messages: u64,
+    pub channels: usize,
+    pub metadata: usize,
+    pub attachments: usize,
+    pub lost: Vec<String>,
+}
+
+pub fn rewrite(input: &Path, bytes: &[u8], out: &Path) -> Result<RecoverSummary> {
+    let file =
+        std::fs::File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut writer = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile("")
+        .create(BufWriter::new(file))
+        .with_context(|| format!("cannot start {}", out.display()))?;
+    let mut schema_ids: BTreeMap<u16, u16> = BTreeMap::new();
+    let mut channel_ids: BTreeMap<u16, u16> = BTreeMap::new();
+    let mut summary = RecoverSummary {
+        messages: 0,
+        channels: 0,
+        metadata: 0,
+        attachments: 0,
+        lost: Vec::new(),
+    };
+    let mut failure: Option<anyhow::Error> = None;
+    let scan = scan_records(input, bytes, &mut |record| {
+        let result: Result<()> = (|| {
+            match record {
+                Record::Schema { header, data } => {
+                    if let std::collections::btree_map::Entry::Vacant(e) =
+                        schema_ids.entry(header.id)
+                    {
+                        e.insert(writer.add_schema(&header.name, &header.encoding, &data)?);
+                    }
+                }
+                Record::Channel(ch) => {
+                    if let std::collections::btree_map::Entry::Vacant(slot) =
+                        channel_ids.entry(ch.id)
+                    {
+                        let schema = if ch.schema_id == 0 {
+                            0
+                        } else {
+                            *schema_ids.get(&ch.schema_id).unwrap_or(&0)
+                        };
+                        slot.insert(writer.add_channel(
+                            schema,
+                            &ch.topic,
+                            &ch.message_encoding,
+                            &ch.metadata,
+                        )?);
+                        summary.channels += 1;
+                    }
+                }
+                Record::Message { header, data } => {
+                    if let Some(&id) = channel_ids.get(&header.channel_id) {
+                        writer.write_to_known_channel(
+                            &MessageHeader {
+                                channel_id: id,
+                                ..header
+                            },
+                            &data,
+                        )?;
+                        summary.messages += 1;
+                    }
+                }
+                Record::Metadata(m) => {
+                    writer.write_metadata(&m)?;
+                    summary.metadata += 1;
+                }
+                Record::Attachment { header, data, .. } => {
+                    writer.attach(&mcap::Attachment {
+                        log_time: header.log_time,
+                        create_time: header.create_time,
+                        name: header.name,
+                        media_type: header.media_type,
+                        data,
+                    })?;
+                    summary.attachments += 1;
+                }
+                _ => {}
+            }
+            Ok(())
+        })();
+        result.map_err(|e| {
+            failure = Some(e);
+            ReadError::NoTicks {
+                path: input.to_owned(),
+            }
+        })
+    });
+    if let Some(e) = failure {
+        return Err(e.context(format!("writing {}", out.display())));
+    }
+    let scan = scan?;
+    if let Some(at) = scan.truncated_at_byte {
+        summary.lost.push(format!(
+            "cut off at byte {at} of {}: everything after the last complete record is lost",
+            bytes.len()
+        ));
+    }
+    summary.lost.extend(scan.damaged_chunks);
+    let mut note = BTreeMap::new();
+    note.insert("from".to_owned(), input.display().to_string());
+    note.insert("input_bytes".to_owned(), bytes.len().to_string());
+    note.insert("messages".to_owned(), summary.messages.to_string());
+    note.insert("had_footer".to_owned(), scan.has_footer.to_string());
+    note.insert("lost".to_owned(), summary.lost.join("; "));
+    writer.write_metadata(&Metadata {
+        name: "recovered".to_owned(),
+        metadata: note,
+    })?;
+    writer
+        .finish()
+        .with_context(|| format!("finishing {}", out.display()))?;
+    Ok(summary)
+}

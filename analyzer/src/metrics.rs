@@ -1,0 +1,101 @@
+//! How far the prediction is from the measurement: per joint (rad) and per link end (m).
+
+use dynamics::{LegModel, Vector3};
+use serde::Serialize;
+
+use crate::recording::JOINTS;
+
+/// RMSE and largest error of one series.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ErrorStats {
+    pub rmse: f64,
+    pub max: f64,
+    pub samples: usize,
+}
+
+impl ErrorStats {
+    fn from_errors(errors: impl Iterator<Item = f64>) -> Self {
+        let (mut sum_sq, mut max, mut n) = (0.0, 0.0f64, 0usize);
+        for e in errors {
+            sum_sq += e * e;
+            max = max.max(e.abs());
+            n += 1;
+        }
+        Self {
+            rmse: if n == 0 {
+                f64::NAN
+            } else {
+                (sum_sq / n as f64).sqrt()
+            },
+            max,
+            samples: n,
+        }
+    }
+}
+
+/// The errors of one prediction against the measurement.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Per joint: predicted − measured angle, rad.
+    pub joint_rad: [ErrorStats; JOINTS],
+    /// Per link end O2, O3, O4: distance between predicted and measured position, m.
+    pub link_end_m: [ErrorStats; 3],
+}
+
+/// Errors of `predicted` against `measured` (per joint, one value per tick), with the link ends
+/// from `model`'s kinematics.
+pub fn compute<M: LegModel>(
+    model: &M,
+    measured: [&[f64]; JOINTS],
+    predicted: [&[f64]; JOINTS],
+) -> Metrics {
+    let n = measured[0].len();
+    let joint_rad = std::array::from_fn(|j| {
+        ErrorStats::from_errors((0..n).map(|k| predicted[j][k] - measured[j][k]))
+    });
+    let mut distances: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(n));
+    for k in 0..n {
+        let qm = Vector3::from_fn(|j, _| measured[j][k]);
+        let qp = Vector3::from_fn(|j, _| predicted[j][k]);
+        let (om, op) = (model.link_ends(&qm), model.link_ends(&qp));
+        for (i, d) in distances.iter_mut().enumerate() {
+            d.push((op[i + 1] - om[i + 1]).norm());
+        }
+    }
+    let link_end_m = std::array::from_fn(|i| ErrorStats::from_errors(distances[i].iter().copied()));
+    Metrics {
+        joint_rad,
+        link_end_m,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dynamics::{LegParams, SpatialLeg};
+
+    #[test]
+    fn rmse_and_max_by_hand() {
+        let s = ErrorStats::from_errors([3.0, -4.0].into_iter());
+        approx::assert_relative_eq!(s.rmse, (12.5f64).sqrt(), epsilon = 1e-15);
+        assert_eq!(s.max, 4.0);
+        assert_eq!(s.samples, 2);
+    }
+
+    #[test]
+    fn a_knee_offset_moves_only_the_foot() {
+        let model = SpatialLeg::new(LegParams::si());
+        let zeros = vec![0.0; 4];
+        let knee = vec![0.1; 4];
+        let m = compute(&model, [&zeros, &zeros, &zeros], [&zeros, &zeros, &knee]);
+        assert_eq!(m.joint_rad[2].max, 0.1);
+        assert_eq!(m.link_end_m[0].max, 0.0);
+        assert_eq!(m.link_end_m[1].max, 0.0);
+        // The shank (0.165 m) turned by 0.1 rad: the foot moves by the chord 2·L3·sin(0.05).
+        approx::assert_relative_eq!(
+            m.link_end_m[2].max,
+            2.0 * 0.165 * 0.05f64.sin(),
+            epsilon = 1e-12
+        );
+    }
+}

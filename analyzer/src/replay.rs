@@ -1,0 +1,351 @@
+//! Simulating the logged commands and aligning the prediction with the measurement.
+//!
+//! The duty of tick k is held from the tick's sample time t_k to t_{k+1}, as the control loop held
+//! it, so the model is integrated hold interval by hold interval (RK4, one step per interval unless
+//! it is longer than `max_step_secs`: the recorder's own sim leg does exactly this). The predicted
+//! angle at each joint's sample time is a cubic Hermite interpolation between the states that
+//! bracket it, using the predicted velocities — exact at the grid points, O(h⁴) between.
+//!
+//! Prediction restarts from the measured state at the start of every window (the whole run for
+//! open loop, every `horizon_secs` for the k-step-ahead error). The measured state is the
+//! measured angles and a velocity fitted so the model reproduces the first `state_fit_secs` of
+//! measurements (a few Gauss-Newton steps on three unknowns): differentiating quantised angles
+//! directly would put an error of several counts per tick into the velocity, and differences
+//! across held commands are biased by the jumps in acceleration.
+
+use dynamics::nalgebra::{Matrix3, SVector};
+use dynamics::{Command, LegModel, LegState, Plant, Vector3, rk4_step};
+
+use crate::recording::JOINTS;
+
+/// What the replay is given, in seconds from the first tick.
+pub struct ReplayInput<'a> {
+    /// Start of each hold (tick k's sample time), s; strictly ascending.
+    pub hold_times_secs: &'a [f64],
+    /// Duty of each tick, per joint.
+    pub duty: [&'a [f64]; JOINTS],
+    /// When each joint's angle was sampled, s.
+    pub sample_times_secs: [&'a [f64]; JOINTS],
+    /// Measured angles, rad.
+    pub measured_q_rad: [&'a [f64]; JOINTS],
+}
+
+impl ReplayInput<'_> {
+    fn len(&self) -> usize {
+        self.hold_times_secs.len()
+    }
+    fn measured(&self, k: usize) -> Vector3<f64> {
+        Vector3::from_fn(|j, _| self.measured_q_rad[j][k])
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplayOptions {
+    /// Restart from the measured state this often, s; `None` for one open-loop run.
+    pub horizon_secs: Option<f64>,
+    /// Measurements used to fit the velocity at each restart, s.
+    pub state_fit_secs: f64,
+    /// Longest RK4 step, s; longer hold intervals are cut into equal steps.
+    pub max_step_secs: f64,
+}
+
+/// Predicted angles at each joint's sample times, and where each prediction window started.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    pub q_rad: [Vec<f64>; JOINTS],
+    pub window_starts: Vec<usize>,
+}
+
+/// Runs the replay; windows are independent, so they are spread over the cores.
+pub fn replay<M: LegModel + Sync>(
+    plant: &Plant<M>,
+    input: &ReplayInput<'_>,
+    options: &ReplayOptions,
+) -> Prediction {
+    let n = input.len();
+    let window_starts = window_starts(input.hold_times_secs, options.horizon_secs);
+    let mut q_rad: [Vec<f64>; JOINTS] = std::array::from_fn(|_| vec![0.0; n]);
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |p| p.get())
+        .min(window_starts.len())
+        .max(1);
+    // Split the windows into contiguous groups, one per thread, each writing its own slice.
+    let per_thread = window_starts.len().div_ceil(threads);
+    let groups: Vec<&[usize]> = window_starts.chunks(per_thread.max(1)).collect();
+    let mut outputs: Vec<[Vec<f64>; JOINTS]> = Vec::new();
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = groups
+            .iter()
+            .enumerate()
+            .map(|(g, starts)| {
+                let end = groups.get(g + 1).map_or(n, |next| next[0]);
+                let starts = *starts;
+                scope.spawn(move || {
+                    let first = starts[0];
+                    let mut out: [Vec<f64>; JOINTS] =
+                        std::array::from_fn(|_| Vec::with_capacity(end - first));
+                    for (w, &s) in starts.iter().enumerate() {
+                        let e = starts.get(w + 1).copied().unwrap_or(end);
+                        let x0 = initial_state(plant, input, s, e, options);
+                        predict_window(plant, input, s, e, x0, options.max_step_secs, |_, q| {
+                            for j in 0..JOINTS {
+                                out[j].push(q[j]);
+                            }
+                        });
+                    }
+                    out
+                })
+            })
+            .collect();
+        outputs = handles
+            .into_iter()
+            .map(|h| h.join().expect("replay thread"))
+            .collect();
+    });
+    for (g, out) in outputs.into_iter().enumerate() {
+        let first = groups[g][0];
+        for j in 0..JOINTS {
+            q_rad[j][first..first + out[j].len()].copy_from_slice(&out[j]);
+        }
+    }
+    Prediction {
+        q_rad,
+        window_starts,
+    }
+}
+
+/// Indices where prediction windows start: 0, then the first tick at or after each multiple of
+/// the horizon.
+pub fn window_starts(times: &[f64], horizon_secs: Option<f64>) -> Vec<usize> {
+    let mut starts = vec![0];
+    if let (Some(h), Some(&t0)) = (horizon_secs, times.first()) {
+        let mut next = t0 + h;
+        for (k, &t) in times.iter().enumerate().skip(1) {
+            if t >= next {
+                starts.push(k);
+                while next <= t {
+                    next += h;
+                }
+            }
+        }
+    }
+    starts
+}
+
+type State = SVector<f64, 6>;
+
+/// Integrates one hold interval of length `span` with the duty held.
+fn hold_step<M: LegModel>(
+    plant: &Plant<M>,
+    x: &State,
+    duty: &Vector3<f64>,
+    span: f64,
+    max_step: f64,
+) -> State {
+    let command = Command::Duty(*duty);
+    let steps = (span / max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    let h = span / steps as f64;
+    let mut x = *x;
+    for _ in 0..steps {
+        x = rk4_step(|_, x| plant.derivative(x, &command), 0.0, &x, h);
+    }
+    x
+}
+
+/// Cubic Hermite interpolation of q between two states `span` apart, at `s` into the interval.
+fn hermite(a: &State, b: &State, span: f64, s: f64) -> Vector3<f64> {
+    let u = (s / span).clamp(0.0, 1.0);
+    let (u2, u3) = (u * u, u * u * u);
+    let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+    let h10 = u3 - 2.0 * u2 + u;
+    let h01 = -2.0 * u3 + 3.0 * u2;
+    let h11 = u3 - u2;
+    Vector3::from_fn(|j, _| h00 * a[j] + h10 * span * a[j + 3] + h01 * b[j] + h11 * span * b[j + 3])
+}
+
+/// Predicts ticks `s..e` from state `x0` at tick s, calling `emit(k, q_at_sample_times)` per tick.
+fn predict_window<M: LegModel>(
+    plant: &Plant<M>,
+    input: &ReplayInput<'_>,
+    s: usize,
+    e: usize,
+    x0: State,
+    max_step: f64,
+    mut emit: impl FnMut(usize, Vector3<f64>),
+) {
+    let t = input.hold_times_secs;
+    let n = input.len();
+    let mut x = x0;
+    let mut prev: Option<(State, f64)> = None;
+    for k in s..e {
+        let duty = Vector3::from_fn(|j, _| input.duty[j][k]);
+        // The state at the end of this hold, if there is a next tick to hold until.
+        let next = (k + 1 < n).then(|| hold_step(plant, &x, &duty, t[k + 1] - t[k], max_step));
+        let q = Vector3::from_fn(|j, _| {
+            let ts = input.sample_times_secs[j][k];
+            if ts == t[k] {
+                x[j]
+            } else if ts > t[k] {
+                match &next {
+                    Some(b) => hermite(&x, b, t[k + 1] - t[k], ts - t[k])[j],
+                    None => x[j],
+                }
+            } else {
+                match &prev {
+                    Some((a, ta)) => hermite(a, &x, t[k] - ta, ts - ta)[j],
+                    None => x[j],
+                }
+            }
+        });
+        emit(k, q);
+        prev = Some((x, t[k]));
+        if let Some(b) = next {
+            x = b;
+        }
+    }
+}
+
+/// The measured angles at tick `s` and the velocity that makes the model fit the next
+/// `state_fit_secs` of measurements best (least squares, Gauss-Newton).
+fn initial_state<M: LegModel>(
+    plant: &Plant<M>,
+    input: &ReplayInput<'_>,
+    s: usize,
+    e: usize,
+    options: &ReplayOptions,
+) -> State {
+    let t = input.hold_times_secs;
+    let q0 = input.measured(s);
+    let fit_end = (s + 1..e)
+        .take_while(|&k| t[k] - t[s] <= options.state_fit_secs)
+        .last();
+    let Some(fit_end) = fit_end else {
+        return LegState::new(q0, Vector3::zeros()).to_vector();
+    };
+    // Start from the chord over the fit window.
+    let mut v = (input.measured(fit_end) - q0) / (t[fit_end] - t[s]);
+    let residuals = |v: &Vector3<f64>| {
+        let mut r = Vec::with_capacity((fit_end - s) * JOINTS);
+        let x0 = LegState::new(q0, *v).to_vector();
+        predict_window(
+            plant,
+            input,
+            s,
+            fit_end + 1,
+            x0,
+            options.max_step_secs,
+            |k, q| {
+                if k > s {
+                    let m = input.measured(k);
+                    r.extend((0..JOINTS).map(|j| q[j] - m[j]));
+                }
+            },
+        );
+        r
+    };
+    for _ in 0..4 {
+        let r0 = residuals(&v);
+        let mut jac: [Vec<f64>; JOINTS] = std::array::from_fn(|_| Vec::new());
+        for (c, column) in jac.iter_mut().enumerate() {
+            let delta = 1e-6 * v[c].abs().max(1.0);
+            let mut vc = v;
+            vc[c] += delta;
+            *column = residuals(&vc)
+                .iter()
+                .zip(&r0)
+                .map(|(a, b)| (a - b) / delta)
+                .collect();
+        }
+        let jtj: Matrix3<f64> =
+            Matrix3::from_fn(|a, b| jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum::<f64>());
+        let jtr = Vector3::from_fn(|a, _| jac[a].iter().zip(&r0).map(|(x, y)| x * y).sum::<f64>());
+        let damped = jtj + Matrix3::identity() * (1e-12 * jtj.trace().max(1e-300));
+        let Some(step) = damped.lu().solve(&-jtr) else {
+            break;
+        };
+        v += step;
+        if step.amax() < 1e-12 * v.amax().max(1.0) {
+            break;
+        }
+    }
+    LegState::new(q0, v).to_vector()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dynamics::{JointActuator, LegParams, SpatialLeg};
+
+    fn plant() -> Plant<SpatialLeg> {
+        Plant::with_actuators(
+            SpatialLeg::new(LegParams::si()),
+            [JointActuator::default(); JOINTS],
+        )
+    }
+
+    /// A "recording" made by stepping the plant exactly as the recorder's sim leg does.
+    #[allow(clippy::needless_range_loop)] // k indexes three joints' columns at once
+    fn synthetic(
+        n: usize,
+        dt: f64,
+        v0: Vector3<f64>,
+    ) -> (Vec<f64>, [Vec<f64>; JOINTS], [Vec<f64>; JOINTS]) {
+        let p = plant();
+        let times: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let duty: [Vec<f64>; JOINTS] = std::array::from_fn(|j| {
+            (0..n)
+                .map(|k| 0.5 * ((k as f64) * 0.01 + j as f64).sin())
+                .collect()
+        });
+        let mut x = LegState::new(Vector3::new(0.2, -0.3, 0.4), v0).to_vector();
+        let mut q: [Vec<f64>; JOINTS] = std::array::from_fn(|_| Vec::new());
+        for k in 0..n {
+            for j in 0..JOINTS {
+                q[j].push(x[j]);
+            }
+            let d = Vector3::from_fn(|j, _| duty[j][k]);
+            x = rk4_step(|_, x| p.derivative(x, &Command::Duty(d)), 0.0, &x, dt);
+        }
+        (times, duty, q)
+    }
+
+    #[test]
+    fn replaying_the_plant_itself_reproduces_it_open_loop_and_per_window() {
+        let (times, duty, q) = synthetic(1500, 0.002, Vector3::new(0.5, -1.0, 2.0));
+        let input = ReplayInput {
+            hold_times_secs: &times,
+            duty: [&duty[0], &duty[1], &duty[2]],
+            sample_times_secs: [&times, &times, &times],
+            measured_q_rad: [&q[0], &q[1], &q[2]],
+        };
+        for horizon in [None, Some(0.5)] {
+            let options = ReplayOptions {
+                horizon_secs: horizon,
+                state_fit_secs: 0.05,
+                max_step_secs: 0.008,
+            };
+            let pred = replay(&plant(), &input, &options);
+            let worst = (0..JOINTS)
+                .flat_map(|j| pred.q_rad[j].iter().zip(&q[j]).map(|(a, b)| (a - b).abs()))
+                .fold(0.0, f64::max);
+            // The velocity is fitted, not given: 1e-6 rad over 3 s leaves room for the fit only.
+            assert!(worst < 1e-6, "horizon {horizon:?}: worst {worst:e} rad");
+        }
+    }
+
+    #[test]
+    fn hermite_is_exact_at_the_ends_and_cubic_between() {
+        // q(t) = t³ on [0, 2] is reproduced exactly by a cubic Hermite.
+        let a = State::from_column_slice(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let b = State::from_column_slice(&[8.0, 8.0, 8.0, 12.0, 12.0, 12.0]);
+        approx::assert_relative_eq!(hermite(&a, &b, 2.0, 1.0)[0], 1.0, epsilon = 1e-12);
+        approx::assert_relative_eq!(hermite(&a, &b, 2.0, 2.0)[1], 8.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn windows_start_at_each_horizon() {
+        let times: Vec<f64> = (0..11).map(|k| k as f64 * 0.1).collect();
+        assert_eq!(window_starts(&times, None), vec![0]);
+        assert_eq!(window_starts(&times, Some(0.3)), vec![0, 3, 6, 9]);
+    }
+}

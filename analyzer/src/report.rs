@@ -1,0 +1,154 @@
+//! The summary for people (a table) and for machines (`--json`).
+
+use std::io::Write;
+
+use anyhow::Result;
+use serde_json::json;
+
+use crate::aligned_table;
+use crate::analysis::Analysis;
+use crate::metrics::Metrics;
+use crate::recording::Recording;
+
+/// What was lost reading the file, in one sentence naming the file, or `None`.
+pub fn describe_loss(rec: &Recording) -> Option<String> {
+    if rec.loss.is_empty() {
+        return None;
+    }
+    let duration = |ticks: &[i64]| match (ticks.first(), ticks.last()) {
+        (Some(a), Some(b)) => (b - a) as f64 * 1e-9,
+        _ => 0.0,
+    };
+    let mut parts = Vec::new();
+    if let Some(at) = rec.loss.truncated_at_byte {
+        parts.push(format!(
+            "the file is cut off at byte {at} of {} (a crash or power cut?)",
+            rec.file_bytes
+        ));
+    }
+    if !rec.loss.damaged_chunks.is_empty() {
+        parts.push(format!(
+            "{} damaged chunk(s) skipped: {}",
+            rec.loss.damaged_chunks.len(),
+            rec.loss.damaged_chunks.join("; ")
+        ));
+    }
+    if rec.loss.bad_message_count > 0 {
+        parts.push(format!(
+            "{} bad tick message(s) dropped: {}",
+            rec.loss.bad_message_count,
+            rec.loss.bad_messages.join("; ")
+        ));
+    }
+    Some(format!(
+        "{}: {}; recovered {} ticks ({:.3} s) up to the damage",
+        rec.path.display(),
+        parts.join("; "),
+        rec.ticks.len(),
+        duration(&rec.ticks.sample_time_nanos[0])
+    ))
+}
+
+/// The summary table (built as a DataFrame by `aligned_table::summary`) for people.
+pub fn print_table(
+    out: &mut impl Write,
+    rec: &Recording,
+    a: &Analysis,
+    params_source: &str,
+) -> Result<()> {
+    let n = a.time_secs.len();
+    let duration = a.time_secs.last().copied().unwrap_or(0.0);
+    writeln!(
+        out,
+        "{}: {n} ticks over {duration:.3} s ({:.0} Hz){}",
+        rec.path.display(),
+        if duration > 0.0 {
+            (n - 1) as f64 / duration
+        } else {
+            0.0
+        },
+        if rec.closed_cleanly() {
+            ""
+        } else {
+            ", not closed cleanly"
+        }
+    )?;
+    writeln!(out, "model: spatial leg, parameters from {params_source}")?;
+    writeln!(out)?;
+    let df = aligned_table::summary(a)?;
+    let h = a.options.horizon_secs;
+    writeln!(
+        out,
+        "{:<20} {:>24} {:>24}",
+        "",
+        format!("{h} s ahead ({} starts)", a.horizon_window_starts.len()),
+        "open loop"
+    )?;
+    writeln!(
+        out,
+        "{:<20} {:>11} {:>12} {:>11} {:>12}",
+        "", "RMSE", "max", "RMSE", "max"
+    )?;
+    let what = df.column("what")?.str()?.clone();
+    let numbers: Vec<_> = df.columns()[1..]
+        .iter()
+        .map(|c| c.f64().cloned())
+        .collect::<Result<_, _>>()?;
+    for row in 0..df.height() {
+        write!(out, "{:<20}", what.get(row).unwrap_or(""))?;
+        for (i, col) in numbers.iter().enumerate() {
+            let width = if i % 2 == 0 { 12 } else { 13 };
+            write!(out, "{:>width$.3e}", col.get(row).unwrap_or(f64::NAN))?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
+fn metrics_json(a: &Analysis, m: &Metrics) -> serde_json::Value {
+    let joints: serde_json::Map<String, serde_json::Value> = a
+        .joint_names
+        .iter()
+        .zip(&m.joint_rad)
+        .map(|(n, s)| {
+            (
+                n.clone(),
+                json!({"rmse_rad": s.rmse, "max_rad": s.max, "samples": s.samples}),
+            )
+        })
+        .collect();
+    let ends: serde_json::Map<String, serde_json::Value> = ["O2", "O3", "O4"]
+        .iter()
+        .zip(&m.link_end_m)
+        .map(|(n, s)| {
+            (
+                n.to_string(),
+                json!({"rmse_m": s.rmse, "max_m": s.max, "samples": s.samples}),
+            )
+        })
+        .collect();
+    json!({"joints": joints, "link_ends": ends})
+}
+
+pub fn print_json(
+    out: &mut impl Write,
+    rec: &Recording,
+    a: &Analysis,
+    params_source: &str,
+) -> Result<()> {
+    let value = json!({
+        "file": rec.path.display().to_string(),
+        "ticks": a.time_secs.len(),
+        "duration_s": a.time_secs.last().copied().unwrap_or(0.0),
+        "closed_cleanly": rec.closed_cleanly(),
+        "data_loss": describe_loss(rec),
+        "parameters": params_source,
+        "horizon_s": a.options.horizon_secs,
+        "horizon_windows": a.horizon_window_starts.len(),
+        "k_step": metrics_json(a, &a.horizon),
+        "open_loop": metrics_json(a, &a.open_loop),
+    });
+    serde_json::to_writer_pretty(&mut *out, &value)?;
+    writeln!(out)?;
+    Ok(())
+}

@@ -1,0 +1,128 @@
+use minibot_tests::{ok, rerun_cli, run, scratch};
+
+use crate::{analyze_json, max_over_joints, record};
+
+#[test]
+fn nominal_model_errors_are_non_zero_finite_and_sane() {
+    let dir = scratch("nominal");
+    let file = dir.join("run.mcap");
+    record(
+        &file,
+        3.0,
+        &[
+            "--profile",
+            "sine",
+            "--amplitude",
+            "0.4",
+            "--frequency",
+            "1",
+        ],
+    );
+    let rrd = dir.join("run.rrd");
+    let (report, code, stderr) = analyze_json(
+        &file,
+        &["--horizon", "0.1", "--save", rrd.to_str().unwrap()],
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(report["closed_cleanly"], true);
+    assert!(report["ticks"].as_u64().unwrap() >= 1400, "{report}");
+    let k_rmse = max_over_joints(&report["k_step"], "rmse_rad");
+    let k_max = max_over_joints(&report["k_step"], "max_rad");
+    // The plant's friction, armature, drop and masses differ from the nominal model by design.
+    assert!(k_rmse > 1e-3, "a nominal model cannot be exact: {k_rmse}");
+    // A tenth of a second ahead a model of the same leg stays within a few degrees, the foot
+    // within a few centimetres, though the leg swings freely under gravity.
+    assert!(
+        k_max.is_finite() && k_max < 0.15,
+        "0.1 s-ahead max error {k_max} rad"
+    );
+    let o4 = report["k_step"]["link_ends"]["O4"]["max_m"]
+        .as_f64()
+        .unwrap();
+    assert!(o4.is_finite() && o4 > 0.0 && o4 < 0.05, "foot error {o4} m");
+    // Open loop the error is much larger: that is why the k-step figure is the one to read.
+    assert!(max_over_joints(&report["open_loop"], "max_rad") > 3.0 * k_max);
+    // The real rerun CLI accepts what we wrote.
+    let verify = rerun_cli()
+        .args(["rrd", "verify", rrd.to_str().unwrap()])
+        .output()
+        .expect("rerun CLI on PATH (pip install rerun-sdk==0.36.3)");
+    assert!(
+        verify.status.success(),
+        "rerun rrd verify: {}{}",
+        String::from_utf8_lossy(&verify.stdout),
+        String::from_utf8_lossy(&verify.stderr)
+    );
+    // And it holds the entities the blueprint lays out.
+    let print = rerun_cli()
+        .args(["rrd", "print", rrd.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let listing = String::from_utf8_lossy(&print.stdout);
+    for entity in [
+        "/joints/knee/measured",
+        "/joints/knee/predicted",
+        "/joints/knee/error",
+        "/duty/knee",
+        "/leg/measured",
+        "/leg/predicted",
+    ] {
+        assert!(
+            listing.contains(entity),
+            "{entity} missing from the .rrd:\n{}",
+            &listing[..listing.len().min(2000)]
+        );
+    }
+}
+
+#[test]
+fn with_the_plants_own_parameters_the_chain_is_exact() {
+    // Noise, jitter and quantisation off; the analyzer simulates with the sim plant's true
+    // parameters from the file. Any timing, hold or unit slip between recorder and analyzer
+    // would show here.
+    let dir = scratch("ideal");
+    let file = dir.join("run.mcap");
+    record(
+        &file,
+        2.0,
+        &["--profile", "chirp", "--amplitude", "0.5", "--sim-ideal"],
+    );
+    let (report, code, stderr) = analyze_json(&file, &["--true-params", "--no-rerun"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    for section in ["k_step", "open_loop"] {
+        let worst = max_over_joints(&report[section], "max_rad");
+        assert!(worst < 1e-6, "{section}: max error {worst:e} rad");
+    }
+    // And the nominal model on the same file is measurably off.
+    let (nominal, _, _) = analyze_json(&file, &["--no-rerun"]);
+    assert!(max_over_joints(&nominal["open_loop"], "max_rad") > 1e-3);
+}
+
+#[test]
+fn the_aligned_table_exports_to_csv_and_parquet() {
+    let dir = scratch("export");
+    let file = dir.join("run.mcap");
+    record(&file, 1.0, &["--profile", "step", "--amplitude", "0.3"]);
+    let csv = dir.join("aligned.csv");
+    let parquet = dir.join("aligned.parquet");
+    for path in [&csv, &parquet] {
+        ok(&run(
+            "analyzer",
+            &[
+                file.to_str().unwrap(),
+                "--no-rerun",
+                "--export",
+                path.to_str().unwrap(),
+            ],
+        ));
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "time_s");
+    assert!(header.iter().any(|h| h.ends_with("_error_rad")));
+    assert!(header.contains(&"o4_z_predicted_m"));
+    assert!(lines.count() >= 490);
+    let bytes = std::fs::read(&parquet).unwrap();
+    assert_eq!(&bytes[..4], b"PAR1");
+}
