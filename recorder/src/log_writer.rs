@@ -10,7 +10,7 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -122,6 +122,9 @@ pub enum Sent {
 }
 
 type McapFile = mcap::Writer<BufWriter<File>>;
+
+/// How often the writer thread looks at the queue.
+const WRITER_POLL: Duration = Duration::from_millis(10);
 
 struct Channels {
     joints: u16,
@@ -300,13 +303,25 @@ impl WriterThread {
     ) -> Result<WriterReport, LogError> {
         let mut next_flush = Instant::now() + self.flush_interval;
         loop {
-            let timeout = next_flush.saturating_duration_since(Instant::now());
-            match rx.recv_timeout(timeout) {
-                Ok(item) => self.write_item(item)?,
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => break,
+            // Poll instead of blocking in recv: the loop's try_send then never
+            // has to wake this thread (no futex syscall per tick); 10 ms of
+            // latency on the way to disk costs nothing.
+            let mut disconnected = false;
+            loop {
+                match rx.try_recv() {
+                    Ok(item) => self.write_item(item)?,
+                    Err(TryRecvError::Empty) => break,
+                    Err(TryRecvError::Disconnected) => {
+                        disconnected = true;
+                        break;
+                    }
+                }
             }
-            if Instant::now() >= next_flush {
+            if disconnected {
+                break;
+            }
+            let now = Instant::now();
+            if now >= next_flush {
                 self.flush()?;
                 next_flush += self.flush_interval;
                 // After a long stall do not try to catch up with a burst of flushes.
@@ -314,6 +329,8 @@ impl WriterThread {
                     next_flush = Instant::now() + self.flush_interval;
                 }
             }
+            let until_flush = next_flush.saturating_duration_since(Instant::now());
+            std::thread::sleep(until_flush.min(WRITER_POLL));
         }
         let mut writer = self.writer.take().ok_or(LogError::WriterGone)?;
         if let Ok(run_end) = end_rx.try_recv() {
