@@ -55,8 +55,16 @@ fn ticks() -> Vec<TickRecord> {
         .collect()
 }
 
+/// On tmpfs when there is one: fdatasync (ours does two per file, the bare
+/// writer none) is then free, so the comparison is of CPU work, not the disk.
 fn tmp(name: &str) -> PathBuf {
-    std::env::temp_dir().join(format!("recorder-bench-{}-{name}.mcap", std::process::id()))
+    let shm = std::path::Path::new("/dev/shm");
+    let dir = if shm.is_dir() {
+        shm.to_path_buf()
+    } else {
+        std::env::temp_dir()
+    };
+    dir.join(format!("recorder-bench-{}-{name}.mcap", std::process::id()))
 }
 
 fn ours(records: &[TickRecord], path: &Path) -> u64 {

@@ -258,6 +258,9 @@ impl LogHandle {
         // Ignore a send failure: a dead writer reports its error through join.
         let _ = self.end_tx.try_send(run_end);
         drop(self.tx.take());
+        if let Some(j) = &self.join {
+            j.thread().unpark();
+        }
         self.join_thread()
     }
 
@@ -330,7 +333,8 @@ impl WriterThread {
                 }
             }
             let until_flush = next_flush.saturating_duration_since(Instant::now());
-            std::thread::sleep(until_flush.min(WRITER_POLL));
+            // Parked, not slept: `finish` unparks us so the end is not delayed.
+            std::thread::park_timeout(until_flush.min(WRITER_POLL));
         }
         let mut writer = self.writer.take().ok_or(LogError::WriterGone)?;
         if let Ok(run_end) = end_rx.try_recv() {
