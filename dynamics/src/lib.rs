@@ -14,6 +14,7 @@
 // `!(x > 0.0)` is how this crate rejects NaN along with the out-of-range values; `partial_cmp`
 // would hide that.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
 
 mod actuator;
 mod encoder;
