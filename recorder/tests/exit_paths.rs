@@ -133,13 +133,9 @@ fn writer_panic_stops_the_motors() {
 #[test]
 fn stalled_loop_trips_the_watchdog() {
     let dir = temp_dir("stall");
-    // The stall must outlast the watchdog (1 s under emulation, see common).
-    let fault = if under_emulation() {
-        "stall@300:2500"
-    } else {
-        "stall@300:400"
-    };
-    let mut child = spawn_realtime(&dir, &["--duration", "5", "--inject-fault", fault]);
+    // The stall must outlast the watchdog (see common::test_watchdog_secs).
+    let fault = format!("stall@300:{}", (test_watchdog_secs() * 3000.0) as u64);
+    let mut child = spawn_realtime(&dir, &["--duration", "5", "--inject-fault", &fault]);
     let status = wait_with_timeout(&mut child, Duration::from_secs(20));
     let err = stderr_of(&mut child);
     assert!(!status.success());

@@ -75,17 +75,21 @@ pub fn under_emulation() -> bool {
     std::env::var("RECORDER_TEST_RUNNER").is_ok_and(|r| !r.trim().is_empty())
 }
 
-/// Extra arguments for real-time runs: under qemu, code translation causes
-/// start-up stalls of tens of ms, so the watchdog gets 1 s instead of 0.1 s.
+/// Watchdog timeout the real-time tests run with: 0.5 s (1 s under qemu,
+/// whose code translation stalls start-up by tens of ms). The 0.1 s default
+/// is for a Pi with nothing else to do; a loaded 2-core CI machine showed
+/// 90 ms wake-up delays, and a flaky trip would prove nothing.
+pub fn test_watchdog_secs() -> f64 {
+    if under_emulation() { 1.0 } else { 0.5 }
+}
+
+/// Extra arguments for real-time runs: a config with [`test_watchdog_secs`].
 pub fn realtime_args(dir: &Path) -> Vec<std::ffi::OsString> {
-    if !under_emulation() {
-        return Vec::new();
-    }
     let cfg = recorder::Config {
-        watchdog_timeout_secs: 1.0,
+        watchdog_timeout_secs: test_watchdog_secs(),
         ..recorder::Config::default()
     };
-    let path = dir.join("emulated.toml");
+    let path = dir.join("test.toml");
     std::fs::write(&path, cfg.to_toml_string()).unwrap();
     vec!["--config".into(), path.into_os_string()]
 }
