@@ -73,6 +73,10 @@ pub struct WriterOptions {
     /// Per-message index records: 16 uncompressed bytes per message. Readers
     /// do not need them (chunk indexes suffice), so they are off by default.
     pub message_indexes: bool,
+    /// Wait for queue space instead of dropping. Only for runs on a virtual
+    /// clock (`--sim-fast`), where the loop outruns any disk and there is no
+    /// real time to keep: dropping there would lose data for nothing.
+    pub backpressure: bool,
 }
 
 impl Default for WriterOptions {
@@ -84,6 +88,7 @@ impl Default for WriterOptions {
             transforms: None,
             compression_level: 0,
             message_indexes: false,
+            backpressure: false,
         }
     }
 }
@@ -111,6 +116,7 @@ pub struct LogHandle {
     end_tx: SyncSender<BTreeMap<String, String>>,
     join: Option<JoinHandle<Result<WriterReport, LogError>>>,
     dropped: Arc<AtomicU64>,
+    backpressure: bool,
 }
 
 /// Outcome of a non-blocking send.
@@ -206,6 +212,7 @@ impl LogHandle {
     ) -> Result<LogHandle, LogError> {
         let (writer, sync, channels) = open(path, &options, &header)?;
         let (tx, rx) = sync_channel(options.queue_capacity.max(1));
+        let backpressure = options.backpressure;
         let (end_tx, end_rx) = sync_channel(1);
         let transforms = options.transforms.take();
         let join = std::thread::Builder::new()
@@ -230,6 +237,7 @@ impl LogHandle {
             end_tx,
             join: Some(join),
             dropped: Arc::new(AtomicU64::new(0)),
+            backpressure,
         })
     }
 
@@ -237,6 +245,12 @@ impl LogHandle {
     /// has failed (disk error or panic): the caller must stop.
     pub fn try_log(&self, item: LogItem) -> Result<Sent, LogError> {
         let tx = self.tx.as_ref().ok_or(LogError::WriterGone)?;
+        if self.backpressure {
+            return tx
+                .send(item)
+                .map(|()| Sent::Queued)
+                .map_err(|_| LogError::WriterGone);
+        }
         match tx.try_send(item) {
             Ok(()) => Ok(Sent::Queued),
             Err(TrySendError::Full(_)) => {

@@ -71,8 +71,9 @@ pub struct RecordArgs {
     /// Seed of the simulated leg's parameter draw, noise and jitter.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Simulated leg without noise, timing jitter or angle quantisation
-    /// (the logged q_rad is the plant's exact angle).
+    /// Simulated leg without noise, timing jitter or angle quantisation: the encoders resolve
+    /// 2^30 cycles per motor turn (the calibration record says so) and the logged q_rad is the
+    /// plant's exact angle.
     #[arg(long)]
     pub sim_ideal: bool,
     /// Simulated encoder noise, std in counts (before quantisation).
@@ -94,6 +95,9 @@ pub struct RecordArgs {
     #[arg(long, hide = true)]
     pub inject_fault: Option<String>,
 }
+
+/// Encoder resolution of the `--sim-ideal` leg, cycles per motor revolution.
+pub const IDEAL_ENCODER_CYCLES_PER_REV: u32 = 1 << 30;
 
 /// Reads (or defaults) and validates the config; returns it with its TOML text.
 pub fn load_config(path: Option<&Path>) -> anyhow::Result<(Config, String)> {
@@ -151,6 +155,14 @@ fn nominal_leg(config: &Config) -> dynamics::LegParams {
 pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     // 1. Everything that can be wrong with the request, before any pin.
     let (mut config, config_text) = load_config(args.config.as_deref())?;
+    if args.sim_ideal {
+        // "Quantisation off" for real: the ideal sim leg's encoders resolve 2^30 cycles per motor
+        // turn (~3e-11 rad at the joint), and the calibration record says so, so angles derived
+        // from the logged counts are exact to well below 1e-9 rad.
+        for joint in &mut config.joints {
+            joint.encoder_cycles_per_rev = IDEAL_ENCODER_CYCLES_PER_REV;
+        }
+    }
     if let Some(rate) = args.rate {
         config.loop_rate_hz = rate;
         config.validate().context("--rate")?;
@@ -288,6 +300,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         transforms: Some(Box::new(move |t, q| {
             recorder::leg_transforms(&leg_params, t, q)
         })),
+        backpressure: args.sim_fast,
         ..WriterOptions::default()
     };
     let header = FileHeader {
