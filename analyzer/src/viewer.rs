@@ -216,7 +216,8 @@ mod tests {
 
     fn tiny_analysis(n: usize) -> Analysis {
         let model = SpatialLeg::new(LegParams::si());
-        let wave = |phase: f64| -> Vec<f64> { (0..n).map(|k| (k as f64 * 0.01 + phase).sin()).collect() };
+        let wave =
+            |phase: f64| -> Vec<f64> { (0..n).map(|k| (k as f64 * 0.01 + phase).sin()).collect() };
         let measured: [Vec<f64>; JOINTS] = [wave(0.0), wave(1.0), wave(2.0)];
         let predicted: [Vec<f64>; JOINTS] = [wave(0.1), wave(1.1), wave(2.1)];
         let view = |q: &[Vec<f64>; JOINTS]| -> [Vec<f64>; JOINTS] { q.clone() };
@@ -226,7 +227,9 @@ mod tests {
         let stats = metrics::compute(&model, m_ref, p_ref);
         Analysis {
             joint_names: ["hip_roll".into(), "hip_pitch".into(), "knee".into()],
-            log_time_nanos: (0..n as i64).map(|k| 5_000_000_000 + k * 2_000_000).collect(),
+            log_time_nanos: (0..n as i64)
+                .map(|k| 5_000_000_000 + k * 2_000_000)
+                .collect(),
             time_secs: (0..n).map(|k| k as f64 * 0.002).collect(),
             duty: [wave(0.5), wave(0.6), wave(0.7)],
             measured_q_rad: measured,
@@ -235,7 +238,10 @@ mod tests {
             horizon_window_starts: vec![0],
             open_loop: stats.clone(),
             horizon: stats,
-            options: AnalysisOptions { horizon_secs: 0.5, state_fit_secs: 0.05 },
+            options: AnalysisOptions {
+                horizon_secs: 0.5,
+                state_fit_secs: 0.05,
+            },
             model,
         }
     }
@@ -243,7 +249,10 @@ mod tests {
     #[test]
     fn logs_every_series_in_columns_and_the_leg_decimated() {
         let a = tiny_analysis(1000);
-        let (rec, storage) = rerun::RecordingStreamBuilder::new("test").with_blueprint(blueprint(&a)).memory().unwrap();
+        let (rec, storage) = rerun::RecordingStreamBuilder::new("test")
+            .with_blueprint(blueprint(&a))
+            .memory()
+            .unwrap();
         log_analysis(&rec, &a, Some(1_700_000_000_000_000_000)).unwrap();
         rec.flush_blocking().unwrap();
         let mut rows: BTreeMap<String, usize> = BTreeMap::new();
@@ -256,7 +265,11 @@ mod tests {
         for j in ["hip_roll", "hip_pitch", "knee"] {
             for leaf in ["measured", "predicted", "open_loop", "error"] {
                 // One row per tick, plus the static styling row.
-                assert_eq!(rows.get(&format!("/joints/{j}/{leaf}")), Some(&1001), "{rows:?}");
+                assert_eq!(
+                    rows.get(&format!("/joints/{j}/{leaf}")),
+                    Some(&1001),
+                    "{rows:?}"
+                );
             }
             assert_eq!(rows.get(&format!("/duty/{j}")), Some(&1001));
         }
