@@ -68,8 +68,6 @@ pub struct Ticks {
     pub sample_time_nanos: [Vec<i64>; JOINTS],
     pub duty: [Vec<f64>; JOINTS],
     pub counts: [Vec<i64>; JOINTS],
-    /// The angle the recorder derived, rad (the analysis derives its own from `counts`).
-    pub logged_q_rad: [Vec<f64>; JOINTS],
 }
 
 impl Ticks {
@@ -482,7 +480,6 @@ impl Collector<'_> {
             ticks.sample_time_nanos[j].push(msg.sample_time_nanos[j] as i64);
             ticks.duty[j].push(msg.duty[j]);
             ticks.counts[j].push(msg.counts[j]);
-            ticks.logged_q_rad[j].push(msg.q_rad[j]);
         }
     }
 }

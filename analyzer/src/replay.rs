@@ -243,6 +243,8 @@ fn initial_state<M: LegModel>(
         );
         r
     };
+    // The residuals are nearly linear in v over a short window: a few steps converge (the
+    // finite-difference Jacobian keeps it from being exactly one).
     for _ in 0..4 {
         let r0 = residuals(&v);
         let mut jac: [Vec<f64>; JOINTS] = std::array::from_fn(|_| Vec::new());

@@ -135,13 +135,14 @@ pub fn print_json(
     rec: &Recording,
     a: &Analysis,
     params_source: &str,
+    loss: Option<&str>,
 ) -> Result<()> {
     let value = json!({
         "file": rec.path.display().to_string(),
         "ticks": a.time_secs.len(),
         "duration_s": a.time_secs.last().copied().unwrap_or(0.0),
         "closed_cleanly": rec.closed_cleanly(),
-        "data_loss": describe_loss(rec),
+        "data_loss": loss,
         "parameters": params_source,
         "horizon_s": a.options.horizon_secs,
         "horizon_windows": a.horizon_window_starts.len(),

@@ -48,93 +48,97 @@ pub fn blueprint(a: &Analysis) -> Blueprint {
     ]))
 }
 
-fn time_columns(
+/// The one timeline, `log_time`: wall-clock time of each tick when the file gives the
+/// realtime − monotonic offset, else the time since the first tick. (A second timeline would add
+/// eight bytes per value to an hour-long .rrd that is mostly time columns already.)
+fn time_column(
     a: &Analysis,
-    rows: std::ops::Range<usize>,
+    rows: impl Iterator<Item = usize>,
     wall_offset_nanos: Option<i64>,
-) -> Vec<TimeColumn> {
+) -> TimeColumn {
     let t0 = a.log_time_nanos[0];
-    let mut cols = vec![TimeColumn::new_duration_nanos(
-        "time",
-        a.log_time_nanos[rows.clone()].iter().map(|&t| t - t0),
-    )];
-    if let Some(offset) = wall_offset_nanos {
-        cols.push(TimeColumn::new_timestamp_nanos_since_epoch(
+    match wall_offset_nanos {
+        Some(offset) => TimeColumn::new_timestamp_nanos_since_epoch(
             "log_time",
-            a.log_time_nanos[rows].iter().map(|&t| t + offset),
-        ));
+            rows.map(|k| a.log_time_nanos[k] + offset),
+        ),
+        None => TimeColumn::new_duration_nanos("log_time", rows.map(|k| a.log_time_nanos[k] - t0)),
     }
-    cols
 }
 
+/// Sends `series.len()` scalars per row to one entity (`series[i][row]`), in blocks.
 fn send_series(
     rec: &RecordingStream,
     a: &Analysis,
     path: &str,
-    values: &[f64],
+    series: &[&[f64]],
     wall: Option<i64>,
 ) -> Result<()> {
-    let n = values.len();
+    let n = a.log_time_nanos.len();
+    let width = series.len();
     let mut start = 0;
     while start < n {
         let end = (start + BLOCK_ROWS).min(n);
+        let values = (start..end).flat_map(|k| series.iter().map(move |s| s[k]));
         rec.send_columns(
             path,
-            time_columns(a, start..end, wall),
-            rerun::Scalars::new(values[start..end].iter().copied()).columns_of_unit_batches()?,
+            [time_column(a, start..end, wall)],
+            rerun::Scalars::new(values).columns(std::iter::repeat_n(width, end - start))?,
         )?;
+        // Let the sink catch up, so memory holds one block, not the whole hour.
+        rec.flush_blocking()?;
         start = end;
     }
     Ok(())
 }
 
-/// Logs the whole analysis to `rec`. `wall_offset_nanos` (realtime − monotonic) adds a wall-clock
-/// `log_time` timeline beside the `time` since the first tick.
+/// Logs the whole analysis to `rec`. Per joint one entity with four series (measured, k-step
+/// predicted, error, open loop) so they share a plot and a time column; the duties in one entity.
+/// `wall_offset_nanos` (realtime − monotonic) makes `log_time` wall-clock time.
 pub fn log_analysis(
     rec: &RecordingStream,
     a: &Analysis,
     wall_offset_nanos: Option<i64>,
 ) -> Result<()> {
-    let style = |rec: &RecordingStream, path: &str, name: &str, rgb: [u8; 3]| {
-        rec.log_static(
-            path,
-            &rerun::SeriesLines::new()
-                .with_names([name])
-                .with_colors([rgb]),
-        )
-    };
     for j in 0..JOINTS {
         let root = joint_root(&a.joint_names[j]);
-        let series: [(&str, [u8; 3], Vec<f64>); 4] = [
-            ("measured", [30, 120, 220], a.measured_q_rad[j].clone()),
-            ("predicted", [230, 120, 20], a.horizon_q_rad[j].clone()),
-            ("open_loop", [150, 150, 150], a.open_loop_q_rad[j].clone()),
-            (
-                "error",
-                [200, 30, 30],
-                a.horizon_q_rad[j]
-                    .iter()
-                    .zip(&a.measured_q_rad[j])
-                    .map(|(p, m)| p - m)
-                    .collect(),
-            ),
-        ];
-        for (leaf, rgb, values) in series {
-            let path = format!("{root}/{leaf}");
-            style(rec, &path, leaf, rgb)?;
-            send_series(rec, a, &path, &values, wall_offset_nanos)?;
-        }
-        let duty_path = format!("{DUTY_ROOT}/{}", a.joint_names[j]);
-        style(
-            rec,
-            &duty_path,
-            &a.joint_names[j],
-            [[30, 160, 80], [120, 60, 200], [200, 160, 0]][j],
+        let error: Vec<f64> = a.horizon_q_rad[j]
+            .iter()
+            .zip(&a.measured_q_rad[j])
+            .map(|(p, m)| p - m)
+            .collect();
+        rec.log_static(
+            root.as_str(),
+            &rerun::SeriesLines::new()
+                .with_names(JOINT_SERIES)
+                .with_colors([
+                    [30, 120, 220],
+                    [230, 120, 20],
+                    [200, 30, 30],
+                    [150, 150, 150],
+                ]),
         )?;
-        send_series(rec, a, &duty_path, &a.duty[j], wall_offset_nanos)?;
+        let series: [&[f64]; 4] = [
+            &a.measured_q_rad[j],
+            &a.horizon_q_rad[j],
+            &error,
+            &a.open_loop_q_rad[j],
+        ];
+        send_series(rec, a, &root, &series, wall_offset_nanos)?;
     }
+    rec.log_static(
+        DUTY_ROOT,
+        &rerun::SeriesLines::new()
+            .with_names(a.joint_names.iter().map(String::as_str))
+            .with_colors([[30, 160, 80], [120, 60, 200], [200, 160, 0]]),
+    )?;
+    let duties: [&[f64]; JOINTS] = [&a.duty[0], &a.duty[1], &a.duty[2]];
+    send_series(rec, a, DUTY_ROOT, &duties, wall_offset_nanos)?;
     log_leg(rec, a, wall_offset_nanos)
 }
+
+/// The series of each joint's entity, in order.
+pub const JOINT_SERIES: [&str; 4] = ["measured", "predicted", "error", "open_loop"];
 
 /// The leg as line strips O1–O4 at the body's front-left corner, measured and predicted, and the
 /// body outline; decimated to [`LEG_RATE_HZ`].
@@ -179,25 +183,15 @@ fn log_leg(rec: &RecordingStream, a: &Analysis, wall: Option<i64>) -> Result<()>
                 .with_radii([0.004]),
         )?;
         for block in rows.chunks(BLOCK_ROWS) {
-            let t0 = a.log_time_nanos[0];
-            let mut times = vec![TimeColumn::new_duration_nanos(
-                "time",
-                block.iter().map(|&k| a.log_time_nanos[k] - t0),
-            )];
-            if let Some(offset) = wall {
-                times.push(TimeColumn::new_timestamp_nanos_since_epoch(
-                    "log_time",
-                    block.iter().map(|&k| a.log_time_nanos[k] + offset),
-                ));
-            }
             let strips: Vec<Vec<[f32; 3]>> = block.iter().map(|&k| strip(q, k)).collect();
             rec.send_columns(
                 path.as_str(),
-                times,
+                [time_column(a, block.iter().copied(), wall)],
                 rerun::LineStrips3D::update_fields()
                     .with_strips(strips)
                     .columns_of_unit_batches()?,
             )?;
+            rec.flush_blocking()?;
         }
     }
     Ok(())
@@ -263,16 +257,10 @@ mod tests {
             }
         }
         for j in ["hip_roll", "hip_pitch", "knee"] {
-            for leaf in ["measured", "predicted", "open_loop", "error"] {
-                // One row per tick, plus the static styling row.
-                assert_eq!(
-                    rows.get(&format!("/joints/{j}/{leaf}")),
-                    Some(&1001),
-                    "{rows:?}"
-                );
-            }
-            assert_eq!(rows.get(&format!("/duty/{j}")), Some(&1001));
+            // One row per tick (four series each), plus the static styling row.
+            assert_eq!(rows.get(&format!("/joints/{j}")), Some(&1001), "{rows:?}");
         }
+        assert_eq!(rows.get("/duty"), Some(&1001));
         // 1000 ticks at 500 Hz over 2 s: the leg at ≤ 100 Hz is every 5th tick (200 rows) + style.
         assert_eq!(rows.get("/leg/measured"), Some(&201), "{rows:?}");
         assert_eq!(rows.get("/leg/predicted"), Some(&201));

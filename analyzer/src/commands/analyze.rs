@@ -82,7 +82,7 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
     }
     let progress = Progress::new();
     progress.stage("read", &format!("reading {}", input.display()));
-    let rec = Recording::open(input)?;
+    let mut rec = Recording::open(input)?;
     rec.require_joints()?;
     let loss = report::describe_loss(&rec);
     if let Some(why) = &loss {
@@ -102,9 +102,11 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
             state_fit_secs: args.state_fit,
         },
     )?;
+    // The analysis holds what is needed from here on; an hour at 1 kHz is ~400 MB of raw columns.
+    rec.ticks = Default::default();
 
     if args.json {
-        report::print_json(out, &rec, &a, &source)?;
+        report::print_json(out, &rec, &a, &source, loss.as_deref())?;
     } else {
         report::print_table(out, &rec, &a, &source)?;
     }

@@ -60,10 +60,9 @@ fn nominal_model_errors_are_non_zero_finite_and_sane() {
         .unwrap();
     let listing = String::from_utf8_lossy(&print.stdout);
     for entity in [
-        "/joints/knee/measured",
-        "/joints/knee/predicted",
-        "/joints/knee/error",
-        "/duty/knee",
+        "/joints/knee ",
+        "/joints/hip_roll ",
+        "/duty ",
         "/leg/measured",
         "/leg/predicted",
     ] {
