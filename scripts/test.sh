@@ -7,6 +7,8 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
 export CARGO_TERM_COLOR="${CARGO_TERM_COLOR:-never}"
 
 scripts/setup.sh
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
 echo "== cargo test --workspace"
 cargo test --workspace --locked
 echo "== recorder for the Pi (cross-build, tests under qemu-user)"
