@@ -492,6 +492,11 @@ mod tests {
     /// A small recording: `ticks` joint messages in chunks of `per_chunk`, a calibration record,
     /// an attachment; finished with a footer when `finish`.
     pub(crate) fn synthetic(ticks: usize, per_chunk: u64) -> Vec<u8> {
+        synthetic_with_schema(ticks, per_chunk, None)
+    }
+
+    /// As [`synthetic`], with the joints channel's schema renamed to `schema_name` if given.
+    fn synthetic_with_schema(ticks: usize, per_chunk: u64, schema_name: Option<&str>) -> Vec<u8> {
         let mut buf = std::io::Cursor::new(Vec::new());
         {
             let mut w = mcap::WriteOptions::new()
@@ -500,9 +505,8 @@ mod tests {
                 .create(&mut buf)
                 .unwrap();
             let schema = <LegJoints as foxglove::Encode>::get_schema().unwrap();
-            let sid = w
-                .add_schema(&schema.name, &schema.encoding, &schema.data)
-                .unwrap();
+            let name = schema_name.map_or(schema.name.to_string(), str::to_owned);
+            let sid = w.add_schema(&name, &schema.encoding, &schema.data).unwrap();
             let cid = w
                 .add_channel(sid, TOPIC_JOINTS, "protobuf", &BTreeMap::new())
                 .unwrap();
@@ -627,6 +631,19 @@ mod tests {
             rec.require_joints(),
             Err(ReadError::MissingChannel { .. })
         ));
+    }
+
+    #[test]
+    fn a_schema_it_does_not_know_is_one_clear_error() {
+        let rec = read(&synthetic_with_schema(10, 4096, Some("other.Joints"))).unwrap();
+        let err = rec.require_joints().unwrap_err().to_string();
+        assert!(
+            err.contains("test.mcap")
+                && err.contains("/leg/joints")
+                && err.contains("other.Joints")
+                && err.contains("legjoints.LegJoints"),
+            "{err}"
+        );
     }
 
     #[test]
