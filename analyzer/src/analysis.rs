@@ -89,7 +89,7 @@ pub fn analyse(
     let loop_rate_hz = rec
         .meta(META_RECORDER, KEY_LOOP_RATE_HZ)
         .and_then(|v| v.parse::<f64>().ok())
-        .filter(|r| *r > 0.0)
+        .filter(|r| *r > 0.0 && r.is_finite())
         .unwrap_or_else(|| median_rate_hz(&time_secs));
     let model = SpatialLeg::new(params.leg);
     let plant = Plant::with_actuators(model, params.actuators);

@@ -18,7 +18,10 @@ impl ErrorStats {
         let (mut sum_sq, mut max, mut n) = (0.0, 0.0f64, 0usize);
         for e in errors {
             sum_sq += e * e;
-            max = max.max(e.abs());
+            // `f64::max` would skip a NaN; a diverged prediction must show, not read as 0.
+            if !(e.abs() <= max) {
+                max = e.abs();
+            }
             n += 1;
         }
         Self {

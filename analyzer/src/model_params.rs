@@ -107,7 +107,9 @@ impl ModelParams {
                 }
             };
         }
-        Ok(Self { leg, actuators })
+        let params = Self { leg, actuators };
+        params.check(record)?;
+        Ok(params)
     }
 
     /// `base` with the values of a TOML parameter file laid over it. Unknown keys are errors.
@@ -140,6 +142,111 @@ impl ModelParams {
             values.insert(key, value);
         }
         Self::from_metadata(&values, &path.display().to_string())
+    }
+}
+
+impl ModelParams {
+    /// Values the model cannot run with (a zero smoothing speed divides by zero, a negative mass
+    /// makes M indefinite) are errors naming the key, not NaN predictions later.
+    fn check(&self, record: &str) -> Result<()> {
+        let leg = &self.leg;
+        let positive = [
+            (KEY_LEG_D_M, leg.d_m),
+            (KEY_LEG_L2_M, leg.l2_m),
+            (KEY_LEG_L3_M, leg.l3_m),
+            (KEY_LEG_M1_KG, leg.m1_kg),
+            (KEY_LEG_M2_KG, leg.m2_kg),
+            (KEY_LEG_M3_KG, leg.m3_kg),
+        ];
+        for (key, v) in positive {
+            if !(v > 0.0) {
+                bail!("`{record}` key `{key}` = {v}: must be > 0");
+            }
+        }
+        if !(leg.gravity_m_s2 >= 0.0) {
+            bail!(
+                "`{record}` key `{KEY_GRAVITY_M_S2}` = {}: must be ≥ 0",
+                leg.gravity_m_s2
+            );
+        }
+        for (j, a) in self.actuators.iter().enumerate() {
+            let must = |field: &str, v: f64, ok: bool, what: &str| -> Result<()> {
+                if ok {
+                    Ok(())
+                } else {
+                    bail!(
+                        "`{record}` key `{}` = {v}: must be {what}",
+                        joint_key(j, field)
+                    )
+                }
+            };
+            let m = &a.motor;
+            must(
+                JF_RESISTANCE_OHM,
+                m.resistance_ohm,
+                m.resistance_ohm > 0.0,
+                "> 0",
+            )?;
+            must(
+                JF_TORQUE_CONSTANT_NM_PER_A,
+                m.torque_constant_nm_per_a,
+                m.torque_constant_nm_per_a > 0.0,
+                "> 0",
+            )?;
+            must(JF_GEAR_RATIO, m.gear_ratio, m.gear_ratio > 0.0, "> 0")?;
+            must(
+                JF_EFFICIENCY,
+                m.efficiency,
+                m.efficiency > 0.0 && m.efficiency <= 1.0,
+                "in (0, 1]",
+            )?;
+            must(
+                JF_NO_LOAD_CURRENT_A,
+                m.no_load_current_a,
+                m.no_load_current_a >= 0.0,
+                "≥ 0",
+            )?;
+            must(
+                JF_ROTOR_INERTIA_KG_M2,
+                m.rotor_inertia_kg_m2,
+                m.rotor_inertia_kg_m2 >= 0.0,
+                "≥ 0",
+            )?;
+            let f = &a.friction;
+            must(JF_COULOMB_NM, f.coulomb_nm, f.coulomb_nm >= 0.0, "≥ 0")?;
+            must(
+                JF_VISCOUS_NM_S_PER_RAD,
+                f.viscous_nm_s_per_rad,
+                f.viscous_nm_s_per_rad >= 0.0,
+                "≥ 0",
+            )?;
+            must(
+                JF_FRICTION_SMOOTHING_RAD_S,
+                f.smoothing_rad_s,
+                f.smoothing_rad_s > 0.0,
+                "> 0",
+            )?;
+            let d = &a.driver;
+            must(
+                JF_SUPPLY_VOLTAGE_V,
+                d.supply_voltage_v,
+                d.supply_voltage_v > 0.0,
+                "> 0",
+            )?;
+            must(
+                JF_DROP_OFFSET_V,
+                d.drop_offset_v,
+                d.drop_offset_v >= 0.0,
+                "≥ 0",
+            )?;
+            must(
+                JF_DROP_RESISTANCE_OHM,
+                d.drop_resistance_ohm,
+                d.drop_resistance_ohm >= 0.0,
+                "≥ 0",
+            )?;
+        }
+        Ok(())
     }
 }
 

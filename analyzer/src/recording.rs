@@ -226,7 +226,7 @@ pub fn scan_records(
             break;
         }
         let body = &rest[9..9 + len as usize];
-        let record = match mcap::parse_record(op, body) {
+        let record = match parse_record(op, body) {
             Ok(r) => r,
             Err(source) if index == 0 => {
                 return Err(ReadError::Mcap {
@@ -266,6 +266,44 @@ pub fn scan_records(
     Ok(scan)
 }
 
+/// `mcap::parse_record`, with the lengths inside an attachment checked first: the mcap crate slices
+/// an attachment's body by its declared lengths and would panic on a short one.
+fn parse_record(op: u8, body: &[u8]) -> mcap::McapResult<Record<'_>> {
+    const ATTACHMENT: u8 = 0x09;
+    if op == ATTACHMENT && !attachment_lengths_fit(body) {
+        return Err(mcap::McapError::BadAttachmentLength {
+            header: body.len() as u64,
+            available: body.len() as u64,
+        });
+    }
+    mcap::parse_record(op, body)
+}
+
+/// log_time u64, create_time u64, name (u32 len + bytes), media_type (u32 len + bytes),
+/// data (u64 len + bytes), crc u32: do the declared lengths fit in `body`?
+fn attachment_lengths_fit(body: &[u8]) -> bool {
+    let mut at = 16usize;
+    for _ in 0..2 {
+        let Some(len) = body
+            .get(at..at + 4)
+            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize)
+        else {
+            return false;
+        };
+        at = match at.checked_add(4 + len) {
+            Some(next) if next <= body.len() => next,
+            _ => return false,
+        };
+    }
+    let Some(len) = body
+        .get(at..at + 8)
+        .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
+    else {
+        return false;
+    };
+    (body.len() - at - 8) as u64 >= len.saturating_add(4)
+}
+
 /// Visits the records of an opened chunk. The outer `Result` is the visitor's; the inner one says
 /// where the chunk's own content stopped making sense.
 fn for_each_in_chunk(
@@ -284,7 +322,7 @@ fn for_each_in_chunk(
                 "a record at offset {at} declares {len} bytes, more than the chunk holds"
             )));
         }
-        match mcap::parse_record(rest[0], &rest[9..9 + len as usize]) {
+        match parse_record(rest[0], &rest[9..9 + len as usize]) {
             Ok(r) => visit(r)?,
             Err(e) => {
                 return Ok(Err(format!(
@@ -310,7 +348,12 @@ fn open_chunk(header: &ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
     let inner = match header.compression.as_str() {
         "" => data.to_vec(),
         "zstd" => {
-            let mut out = Vec::with_capacity(header.uncompressed_size as usize);
+            // Never reserve on the declared size alone: it is compared with what is there after.
+            let mut out = Vec::with_capacity(
+                (header.uncompressed_size as usize)
+                    .min(data.len().saturating_mul(8))
+                    .min(64 << 20),
+            );
             let mut decoder =
                 zstd::stream::read::Decoder::new(data).map_err(|e| format!("zstd: {e}"))?;
             std::io::copy(
@@ -455,22 +498,46 @@ impl Collector<'_> {
                 &mut self.rec.loss,
             );
         }
+        if let Some(j) = (0..JOINTS).find(|&j| !msg.duty[j].is_finite()) {
+            return bad(
+                format!("joint{j} duty is {}, not a finite number", msg.duty[j]),
+                &mut self.rec.loss,
+            );
+        }
+        // Sample times must fit i64, sit within ±10 s of the message's own log time (so one wild
+        // value cannot poison every tick after it) and go forward on every joint.
+        const NEAR_NANOS: u64 = 10_000_000_000;
+        if log_time > i64::MAX as u64 {
+            return bad(
+                format!("log time {log_time} ns is out of range"),
+                &mut self.rec.loss,
+            );
+        }
         if let Some(j) =
-            (0..JOINTS).find(|&j| !msg.duty[j].is_finite() || !msg.q_rad[j].is_finite())
+            (0..JOINTS).find(|&j| msg.sample_time_nanos[j].abs_diff(log_time) > NEAR_NANOS)
         {
             return bad(
-                format!("joint {} has a non-finite duty or angle", j + 1),
+                format!(
+                    "joint{j} sample time {} ns is more than 10 s from the log time {log_time} ns",
+                    msg.sample_time_nanos[j]
+                ),
                 &mut self.rec.loss,
             );
         }
         let ticks = &mut self.rec.ticks;
-        if let Some(&last) = ticks.sample_time_nanos[0].last()
-            && (msg.sample_time_nanos[0] as i64) <= last
-        {
+        if let Some(j) = (0..JOINTS).find(|&j| {
+            ticks.sample_time_nanos[j]
+                .last()
+                .is_some_and(|&last| msg.sample_time_nanos[j] as i64 <= last)
+        }) {
             return bad(
                 format!(
-                    "sample time {} ns does not come after the previous tick's {last} ns",
-                    msg.sample_time_nanos[0]
+                    "joint{j} sample time {} ns does not come after the previous tick's {} ns",
+                    msg.sample_time_nanos[j],
+                    ticks.sample_time_nanos[j]
+                        .last()
+                        .copied()
+                        .unwrap_or_default()
                 ),
                 &mut self.rec.loss,
             );
@@ -644,6 +711,34 @@ mod tests {
                 && err.contains("legjoints.LegJoints"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_short_attachment_is_damage_not_a_panic() {
+        // An attachment record whose declared data length runs past its body: the mcap crate
+        // would slice out of bounds; the reader must report it and keep the rest.
+        let mut bytes = synthetic(50, 4096);
+        let mut at = 8;
+        loop {
+            let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+            if bytes[at] == 0x09 {
+                // data length field: after log/create times and the two strings.
+                let body = at + 9;
+                let name_len =
+                    u32::from_le_bytes(bytes[body + 16..body + 20].try_into().unwrap()) as usize;
+                let media = body + 20 + name_len;
+                let media_len =
+                    u32::from_le_bytes(bytes[media..media + 4].try_into().unwrap()) as usize;
+                let data_len_at = media + 4 + media_len;
+                bytes[data_len_at..data_len_at + 8].copy_from_slice(&(len as u64).to_le_bytes());
+                break;
+            }
+            at += 9 + len;
+        }
+        let rec = read(&bytes).unwrap();
+        assert!(rec.attachments.is_empty());
+        assert_eq!(rec.ticks.len(), 50);
+        assert!(!rec.loss.damaged_chunks.is_empty(), "{:?}", rec.loss);
     }
 
     #[test]

@@ -119,13 +119,12 @@ pub fn replay<M: LegModel + Sync>(
 pub fn window_starts(times: &[f64], horizon_secs: Option<f64>) -> Vec<usize> {
     let mut starts = vec![0];
     if let (Some(h), Some(&t0)) = (horizon_secs, times.first()) {
-        let mut next = t0 + h;
-        for (k, &t) in times.iter().enumerate().skip(1) {
-            if t >= next {
+        // The index of the horizon interval each tick falls in; a window starts where it changes.
+        // (Computed, not accumulated: no loop that a tiny horizon could make endless.)
+        let slot = |t: f64| ((t - t0) / h).floor();
+        for k in 1..times.len() {
+            if slot(times[k]) > slot(times[k - 1]) {
                 starts.push(k);
-                while next <= t {
-                    next += h;
-                }
             }
         }
     }
@@ -143,7 +142,11 @@ fn hold_step<M: LegModel>(
     max_step: f64,
 ) -> State {
     let command = Command::Duty(*duty);
-    let steps = (span / max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+    // A gap of hours between two ticks (a stalled recorder) is not worth a billion steps.
+    const MAX_STEPS_PER_HOLD: f64 = 100_000.0;
+    let steps = (span / max_step * (1.0 - 1e-12))
+        .ceil()
+        .clamp(1.0, MAX_STEPS_PER_HOLD) as usize;
     let h = span / steps as f64;
     let mut x = *x;
     for _ in 0..steps {

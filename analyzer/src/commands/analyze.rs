@@ -74,9 +74,10 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
             args.horizon
         );
     }
-    if !(args.state_fit >= 0.0 && args.state_fit.is_finite()) {
+    if !(args.state_fit >= 0.0 && args.state_fit < args.horizon) {
         bail!(
-            "--state-fit must be a number of seconds ≥ 0, got {}",
+            "--state-fit must be ≥ 0 and shorter than --horizon ({} s), got {}",
+            args.horizon,
             args.state_fit
         );
     }
