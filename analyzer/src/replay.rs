@@ -13,7 +13,7 @@
 //! directly would put an error of several counts per tick into the velocity, and differences
 //! across held commands are biased by the jumps in acceleration.
 
-use dynamics::nalgebra::{Matrix3, SVector};
+use dynamics::nalgebra::SVector;
 use dynamics::{Command, LegModel, LegState, Plant, Vector3, rk4_step};
 
 use crate::recording::JOINTS;
@@ -191,7 +191,8 @@ fn predict_window<M: LegModel>(
             } else if ts > t[k] {
                 match &next {
                     Some(b) => hermite(&x, b, t[k + 1] - t[k], ts - t[k])[j],
-                    None => x[j],
+                    // The last tick: its duty is held on, so integrate up to the sample.
+                    None => hold_step(plant, &x, &duty, ts - t[k], max_step)[j],
                 }
             } else {
                 match &prev {
@@ -208,8 +209,10 @@ fn predict_window<M: LegModel>(
     }
 }
 
-/// The measured angles at tick `s` and the velocity that makes the model fit the next
-/// `state_fit_secs` of measurements best (least squares, Gauss-Newton).
+/// The state at tick `s`, fitted so the model reproduces the measurements of the next
+/// `state_fit_secs` best (least squares, Gauss-Newton with a finite-difference Jacobian). The
+/// unknowns are the velocity and, when some joint is sampled away from the hold's start (so its
+/// first reading is not the angle at t_s), the angles too; otherwise the angles are the readings.
 fn initial_state<M: LegModel>(
     plant: &Plant<M>,
     input: &ReplayInput<'_>,
@@ -218,18 +221,23 @@ fn initial_state<M: LegModel>(
     options: &ReplayOptions,
 ) -> State {
     let t = input.hold_times_secs;
-    let q0 = input.measured(s);
+    let q_read = input.measured(s);
     let fit_end = (s + 1..e)
         .take_while(|&k| t[k] - t[s] <= options.state_fit_secs)
         .last();
     let Some(fit_end) = fit_end else {
-        return LegState::new(q0, Vector3::zeros()).to_vector();
+        return LegState::new(q_read, Vector3::zeros()).to_vector();
     };
-    // Start from the chord over the fit window.
-    let mut v = (input.measured(fit_end) - q0) / (t[fit_end] - t[s]);
-    let residuals = |v: &Vector3<f64>| {
-        let mut r = Vec::with_capacity((fit_end - s) * JOINTS);
-        let x0 = LegState::new(q0, *v).to_vector();
+    let offset = (0..JOINTS).any(|j| input.sample_times_secs[j][s] != t[s]);
+    let unknowns = if offset { 6 } else { 3 };
+    // p = [v; Δq]: start from the chord over the fit window and the readings.
+    let mut p = SVector::<f64, 6>::zeros();
+    let v0 = (input.measured(fit_end) - q_read) / (t[fit_end] - t[s]);
+    p.fixed_rows_mut::<3>(0).copy_from(&v0);
+    let residuals = |p: &SVector<f64, 6>| {
+        let mut r = Vec::with_capacity((fit_end - s + 1) * JOINTS);
+        let q0 = q_read + p.fixed_rows::<3>(3);
+        let x0 = LegState::new(q0, p.fixed_rows::<3>(0).into_owned()).to_vector();
         predict_window(
             plant,
             input,
@@ -238,7 +246,7 @@ fn initial_state<M: LegModel>(
             x0,
             options.max_step_secs,
             |k, q| {
-                if k > s {
+                if k > s || offset {
                     let m = input.measured(k);
                     r.extend((0..JOINTS).map(|j| q[j] - m[j]));
                 }
@@ -246,34 +254,49 @@ fn initial_state<M: LegModel>(
         );
         r
     };
-    // The residuals are nearly linear in v over a short window: a few steps converge (the
+    // The residuals are nearly linear in p over a short window: a few steps converge (the
     // finite-difference Jacobian keeps it from being exactly one).
     for _ in 0..4 {
-        let r0 = residuals(&v);
-        let mut jac: [Vec<f64>; JOINTS] = std::array::from_fn(|_| Vec::new());
-        for (c, column) in jac.iter_mut().enumerate() {
-            let delta = 1e-6 * v[c].abs().max(1.0);
-            let mut vc = v;
-            vc[c] += delta;
-            *column = residuals(&vc)
-                .iter()
-                .zip(&r0)
-                .map(|(a, b)| (a - b) / delta)
-                .collect();
+        let r0 = residuals(&p);
+        let jac: Vec<Vec<f64>> = (0..unknowns)
+            .map(|c| {
+                let delta = 1e-6 * p[c].abs().max(1.0);
+                let mut pc = p;
+                pc[c] += delta;
+                residuals(&pc)
+                    .iter()
+                    .zip(&r0)
+                    .map(|(a, b)| (a - b) / delta)
+                    .collect()
+            })
+            .collect();
+        let mut jtj = dynamics::nalgebra::DMatrix::<f64>::zeros(unknowns, unknowns);
+        let mut jtr = dynamics::nalgebra::DVector::<f64>::zeros(unknowns);
+        for a in 0..unknowns {
+            jtr[a] = jac[a].iter().zip(&r0).map(|(x, y)| x * y).sum();
+            for b in 0..unknowns {
+                jtj[(a, b)] = jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum();
+            }
         }
-        let jtj: Matrix3<f64> =
-            Matrix3::from_fn(|a, b| jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum::<f64>());
-        let jtr = Vector3::from_fn(|a, _| jac[a].iter().zip(&r0).map(|(x, y)| x * y).sum::<f64>());
-        let damped = jtj + Matrix3::identity() * (1e-12 * jtj.trace().max(1e-300));
-        let Some(step) = damped.lu().solve(&-jtr) else {
+        let damping = 1e-12 * jtj.trace().max(1e-300);
+        for a in 0..unknowns {
+            jtj[(a, a)] += damping;
+        }
+        let Some(step) = jtj.lu().solve(&-jtr) else {
             break;
         };
-        v += step;
-        if step.amax() < 1e-12 * v.amax().max(1.0) {
+        for c in 0..unknowns {
+            p[c] += step[c];
+        }
+        if step.amax() < 1e-12 * p.amax().max(1.0) {
             break;
         }
     }
-    LegState::new(q0, v).to_vector()
+    LegState::new(
+        q_read + p.fixed_rows::<3>(3),
+        p.fixed_rows::<3>(0).into_owned(),
+    )
+    .to_vector()
 }
 
 #[cfg(test)]
@@ -336,6 +359,49 @@ mod tests {
             // The velocity is fitted, not given: 1e-6 rad over 3 s leaves room for the fit only.
             assert!(worst < 1e-6, "horizon {horizon:?}: worst {worst:e} rad");
         }
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)] // k indexes three joints' duty columns at once
+    fn joints_sampled_between_grid_points_are_aligned_by_interpolation() {
+        // Joint 2 is read 0.7 ms after each hold starts: its "measured" angle is the plant's state
+        // there (a partial RK4 step), and the replay must interpolate to it, not take the grid value.
+        let (times, duty, q) = synthetic(600, 0.002, Vector3::zeros());
+        let p = plant();
+        let offset = 0.0007;
+        let mut x = LegState::new(Vector3::new(0.2, -0.3, 0.4), Vector3::zeros()).to_vector();
+        let mut q_late = Vec::new();
+        for k in 0..times.len() {
+            let d = Command::Duty(Vector3::from_fn(|j, _| duty[j][k]));
+            q_late.push(rk4_step(|_, x| p.derivative(x, &d), 0.0, &x, offset)[1]);
+            x = rk4_step(|_, x| p.derivative(x, &d), 0.0, &x, 0.002);
+        }
+        let late: Vec<f64> = times.iter().map(|t| t + offset).collect();
+        let input = ReplayInput {
+            hold_times_secs: &times,
+            duty: [&duty[0], &duty[1], &duty[2]],
+            sample_times_secs: [&times, &late, &times],
+            measured_q_rad: [&q[0], &q_late, &q[2]],
+        };
+        let options = ReplayOptions {
+            horizon_secs: None,
+            state_fit_secs: 0.05,
+            max_step_secs: 0.008,
+        };
+        let pred = replay(&p, &input, &options);
+        let worst = pred.q_rad[1]
+            .iter()
+            .zip(&q_late)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-6, "interpolated joint: worst {worst:e} rad");
+        // The grid value would have been off by the motion in 0.7 ms: the check has teeth.
+        let grid_gap = q[1]
+            .iter()
+            .zip(&q_late)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(grid_gap > 100.0 * worst.max(1e-9), "grid gap {grid_gap:e}");
     }
 
     #[test]
