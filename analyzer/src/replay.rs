@@ -254,26 +254,26 @@ fn initial_state<M: LegModel>(
         );
         r
     };
-    // The residuals are nearly linear in p over a short window: a few steps converge (the
-    // finite-difference Jacobian keeps it from being exactly one).
-    for _ in 0..4 {
-        let r0 = residuals(&p);
-        let jac: Vec<Vec<f64>> = (0..unknowns)
+    // Gauss-Newton with a finite-difference Jacobian. The residuals are nearly linear in p over a
+    // short window, so after two full steps the last Jacobian is reused: a further step then costs
+    // one simulation of the window instead of `unknowns + 1`.
+    let jacobian = |p: &SVector<f64, 6>, r0: &[f64]| -> Vec<Vec<f64>> {
+        (0..unknowns)
             .map(|c| {
                 let delta = 1e-6 * p[c].abs().max(1.0);
-                let mut pc = p;
+                let mut pc = *p;
                 pc[c] += delta;
                 residuals(&pc)
                     .iter()
-                    .zip(&r0)
+                    .zip(r0)
                     .map(|(a, b)| (a - b) / delta)
                     .collect()
             })
-            .collect();
+            .collect()
+    };
+    let normal = |jac: &[Vec<f64>]| {
         let mut jtj = dynamics::nalgebra::DMatrix::<f64>::zeros(unknowns, unknowns);
-        let mut jtr = dynamics::nalgebra::DVector::<f64>::zeros(unknowns);
         for a in 0..unknowns {
-            jtr[a] = jac[a].iter().zip(&r0).map(|(x, y)| x * y).sum();
             for b in 0..unknowns {
                 jtj[(a, b)] = jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum();
             }
@@ -282,14 +282,26 @@ fn initial_state<M: LegModel>(
         for a in 0..unknowns {
             jtj[(a, a)] += damping;
         }
-        let Some(step) = jtj.lu().solve(&-jtr) else {
-            break;
-        };
+        jtj.lu()
+    };
+    let mut r0 = residuals(&p);
+    let mut jac = jacobian(&p, &r0);
+    let mut lu = normal(&jac);
+    for iteration in 0..6 {
+        let jtr = dynamics::nalgebra::DVector::<f64>::from_fn(unknowns, |a, _| {
+            jac[a].iter().zip(&r0).map(|(x, y)| x * y).sum()
+        });
+        let Some(step) = lu.solve(&-jtr) else { break };
         for c in 0..unknowns {
             p[c] += step[c];
         }
         if step.amax() < 1e-12 * p.amax().max(1.0) {
             break;
+        }
+        r0 = residuals(&p);
+        if iteration == 0 {
+            jac = jacobian(&p, &r0);
+            lu = normal(&jac);
         }
     }
     LegState::new(
