@@ -287,7 +287,7 @@ fn initial_state<M: LegModel>(
     let mut r0 = residuals(&p);
     let mut jac = jacobian(&p, &r0);
     let mut lu = normal(&jac);
-    for iteration in 0..6 {
+    for iteration in 0..12 {
         let jtr = dynamics::nalgebra::DVector::<f64>::from_fn(unknowns, |a, _| {
             jac[a].iter().zip(&r0).map(|(x, y)| x * y).sum()
         });
@@ -295,7 +295,7 @@ fn initial_state<M: LegModel>(
         for c in 0..unknowns {
             p[c] += step[c];
         }
-        if step.amax() < 1e-12 * p.amax().max(1.0) {
+        if step.amax() < 1e-9 * p.amax().max(1.0) {
             break;
         }
         r0 = residuals(&p);
