@@ -22,7 +22,7 @@ use recorder::log_format::{
     JF_FRICTION_SMOOTHING_RAD_S, JF_GEAR_RATIO, JF_NO_LOAD_CURRENT_A, JF_RESISTANCE_OHM,
     JF_ROTOR_INERTIA_KG_M2, JF_SUPPLY_VOLTAGE_V, JF_TORQUE_CONSTANT_NM_PER_A,
     JF_VISCOUS_NM_S_PER_RAD, KEY_GRAVITY_M_S2, KEY_LEG_D_M, KEY_LEG_L2_M, KEY_LEG_L3_M,
-    KEY_LEG_M1_KG, KEY_LEG_M2_KG, KEY_LEG_M3_KG, joint_key,
+    KEY_LEG_M1_KG, KEY_LEG_M2_KG, KEY_LEG_M3_KG, joint_key, leg_fields,
 };
 
 use crate::recording::JOINTS;
@@ -150,15 +150,10 @@ impl ModelParams {
     /// makes M indefinite) are errors naming the key, not NaN predictions later.
     fn check(&self, record: &str) -> Result<()> {
         let leg = &self.leg;
-        let positive = [
-            (KEY_LEG_D_M, leg.d_m),
-            (KEY_LEG_L2_M, leg.l2_m),
-            (KEY_LEG_L3_M, leg.l3_m),
-            (KEY_LEG_M1_KG, leg.m1_kg),
-            (KEY_LEG_M2_KG, leg.m2_kg),
-            (KEY_LEG_M3_KG, leg.m3_kg),
-        ];
-        for (key, v) in positive {
+        for (key, v) in leg_fields(leg)
+            .into_iter()
+            .filter(|(k, _)| *k != KEY_GRAVITY_M_S2)
+        {
             if !(v > 0.0) {
                 bail!("`{record}` key `{key}` = {v}: must be > 0");
             }

@@ -74,15 +74,7 @@ pub fn nominal_actuators(config: &Config) -> [JointActuator; JOINT_COUNT] {
 pub fn robot_metadata(config: &Config, leg: &LegParams) -> BTreeMap<String, String> {
     let mut m = BTreeMap::new();
     m.insert(KEY_PRESET.into(), config.robot.preset.clone());
-    for (k, v) in [
-        (KEY_LEG_D_M, leg.d_m),
-        (KEY_LEG_L2_M, leg.l2_m),
-        (KEY_LEG_L3_M, leg.l3_m),
-        (KEY_LEG_M1_KG, leg.m1_kg),
-        (KEY_LEG_M2_KG, leg.m2_kg),
-        (KEY_LEG_M3_KG, leg.m3_kg),
-        (KEY_GRAVITY_M_S2, leg.gravity_m_s2),
-    ] {
+    for (k, v) in leg_fields(leg) {
         m.insert(k.into(), v.to_string());
     }
     for (j, a) in nominal_actuators(config).iter().enumerate() {

@@ -39,6 +39,20 @@ pub const KEY_LEG_M3_KG: &str = "leg.m3_kg";
 pub const KEY_GRAVITY_M_S2: &str = "leg.gravity_m_s2";
 pub const KEY_PWM_FREQUENCY_HZ: &str = "pwm_frequency_hz";
 
+/// The leg's parameters with their metadata keys, in one place for the writers (`robot`,
+/// `sim_truth`) and the analyzer's reader.
+pub fn leg_fields(leg: &dynamics::LegParams) -> [(&'static str, f64); 7] {
+    [
+        (KEY_LEG_D_M, leg.d_m),
+        (KEY_LEG_L2_M, leg.l2_m),
+        (KEY_LEG_L3_M, leg.l3_m),
+        (KEY_LEG_M1_KG, leg.m1_kg),
+        (KEY_LEG_M2_KG, leg.m2_kg),
+        (KEY_LEG_M3_KG, leg.m3_kg),
+        (KEY_GRAVITY_M_S2, leg.gravity_m_s2),
+    ]
+}
+
 /// Per-joint key: `joint{index}.{field}`, e.g. `joint1.counts_per_rad`.
 pub fn joint_key(index: usize, field: &str) -> String {
     format!("joint{index}.{field}")

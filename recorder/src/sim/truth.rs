@@ -116,13 +116,9 @@ impl SimTruth {
             self.options.encoder_noise_std_counts.to_string(),
         );
         put(KEY_INITIAL_Q_RAD, format!("{:?}", self.initial_q_rad));
-        put(KEY_LEG_D_M, self.leg.d_m.to_string());
-        put(KEY_LEG_L2_M, self.leg.l2_m.to_string());
-        put(KEY_LEG_L3_M, self.leg.l3_m.to_string());
-        put(KEY_LEG_M1_KG, self.leg.m1_kg.to_string());
-        put(KEY_LEG_M2_KG, self.leg.m2_kg.to_string());
-        put(KEY_LEG_M3_KG, self.leg.m3_kg.to_string());
-        put(KEY_GRAVITY_M_S2, self.leg.gravity_m_s2.to_string());
+        for (k, v) in leg_fields(&self.leg) {
+            put(k, v.to_string());
+        }
         for (j, a) in self.actuators.iter().enumerate() {
             actuator_metadata(&mut m, j, a);
         }
