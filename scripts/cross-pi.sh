@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Cross-build the recorder with `--features rpi` for 64- and 32-bit Raspberry
+# Cross-build the recorder with `--no-default-features --features rpi,live` for 64- and 32-bit Raspberry
 # Pi OS and run its tests under qemu-user. Installs what it needs; safe to
 # re-run. Usage: scripts/cross-pi.sh [--no-test]
 set -euo pipefail
@@ -28,11 +28,14 @@ done
 export CC_aarch64_unknown_linux_gnu=aarch64-linux-gnu-gcc
 export CC_armv7_unknown_linux_gnueabihf=arm-linux-gnueabihf-gcc
 
+# The Pi build: GPIO and the Foxglove live server, never the desktop-only `rerun` feature.
+PI_FEATURES=(--no-default-features --features rpi,live)
+
 for t in "${TARGETS[@]}"; do
-    echo "cross-pi: building recorder --features rpi for $t"
-    cargo build -p recorder --features rpi --release --target "$t"
+    echo "cross-pi: building recorder ${PI_FEATURES[*]} for $t"
+    cargo build -p recorder "${PI_FEATURES[@]}" --release --target "$t"
     # rerun and polars must never reach the Pi build.
-    if cargo tree -p recorder --features rpi --target "$t" -e normal --prefix none \
+    if cargo tree -p recorder "${PI_FEATURES[@]}" --target "$t" -e normal --prefix none \
         | grep -Eq '^(rerun|re_[a-z_]+|polars[a-z_-]*) '; then
         echo "cross-pi: rerun/polars in the recorder's dependency tree" >&2
         exit 1
@@ -43,11 +46,11 @@ for t in "${TARGETS[@]}"; do
             aarch64-*) runner="qemu-aarch64 -L /usr/aarch64-linux-gnu" ;;
             armv7-*) runner="qemu-arm -L /usr/arm-linux-gnueabihf" ;;
         esac
-        echo "cross-pi: testing recorder --features rpi for $t under $runner"
+        echo "cross-pi: testing recorder ${PI_FEATURES[*]} for $t under $runner"
         # Tests that spawn the recorder binary run it through the same qemu.
         # One test at a time: several emulated real-time loops on 2 cores
         # would measure the emulator, not the recorder.
-        RECORDER_TEST_RUNNER="$runner" cargo test -p recorder --features rpi --target "$t" -- --test-threads=1
+        RECORDER_TEST_RUNNER="$runner" cargo test -p recorder "${PI_FEATURES[@]}" --target "$t" -- --test-threads=1
     fi
 done
 echo "cross-pi: OK"

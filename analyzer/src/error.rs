@@ -40,6 +40,18 @@ pub enum ReadError {
     #[error("{} has no readable tick on the joints channel", path.display())]
     NoTicks { path: PathBuf },
 
+    #[error(
+        "{} was written in log format version {found} (metadata `recorder` key `log_format_version`); \
+         this analyzer reads version {expected}: re-record it, or read it with the analyzer of its \
+         recorder's release",
+        path.display()
+    )]
+    FormatVersion {
+        path: PathBuf,
+        found: String,
+        expected: u32,
+    },
+
     #[error("{} has no `{record}` metadata record; the analysis needs it", path.display())]
     MissingMetadata { path: PathBuf, record: String },
 }

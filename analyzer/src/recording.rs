@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{ChunkHeader, Record};
 use prost::Message as _;
-use recorder::log_format::{LegJoints, META_CALIBRATION, META_RUN_END, TOPIC_JOINTS};
+use recorder::log_format::{
+    KEY_LOG_FORMAT_VERSION, LOG_FORMAT_VERSION, LegJoints, META_CALIBRATION, META_RECORDER,
+    META_RUN_END, TOPIC_JOINTS,
+};
 
 use crate::error::ReadError;
 
@@ -162,6 +165,17 @@ impl Recording {
                     "{} ({} schema, {} messages)",
                     ch.schema_name, ch.schema_encoding, ch.message_encoding
                 ),
+            });
+        }
+        // Before the ticks: a file of another version decodes to garbage or not at all.
+        let version = self
+            .meta(META_RECORDER, KEY_LOG_FORMAT_VERSION)
+            .unwrap_or("1 (no version key)");
+        if version != LOG_FORMAT_VERSION.to_string() {
+            return Err(ReadError::FormatVersion {
+                path: self.path.clone(),
+                found: version.to_owned(),
+                expected: LOG_FORMAT_VERSION,
             });
         }
         if self.ticks.is_empty() {
@@ -486,13 +500,13 @@ impl Collector<'_> {
         let n = [
             msg.duty.len(),
             msg.counts.len(),
-            msg.sample_time_nanos.len(),
+            msg.sample_offset_nanos.len(),
             msg.q_rad.len(),
         ];
         if n.iter().any(|&k| k != JOINTS) {
             return bad(
                 format!(
-                    "expected {JOINTS} values per field, got duty {}, counts {}, sample times {}, angles {}",
+                    "expected {JOINTS} values per field, got duty {}, counts {}, sample offsets {}, angles {}",
                     n[0], n[1], n[2], n[3]
                 ),
                 &mut self.rec.loss,
@@ -504,36 +518,38 @@ impl Collector<'_> {
                 &mut self.rec.loss,
             );
         }
-        // Sample times must fit i64, sit within ±10 s of the message's own log time (so one wild
-        // value cannot poison every tick after it) and go forward on every joint.
-        const NEAR_NANOS: u64 = 10_000_000_000;
-        if log_time > i64::MAX as u64 {
+        // Sample times must sit within ±10 s of the message's own log time (so one wild value
+        // cannot poison every tick after it; this also keeps log_time + offset inside i64) and go
+        // forward on every joint.
+        const NEAR_NANOS: i64 = 10_000_000_000;
+        if log_time > i64::MAX as u64 - NEAR_NANOS as u64 {
             return bad(
                 format!("log time {log_time} ns is out of range"),
                 &mut self.rec.loss,
             );
         }
         if let Some(j) =
-            (0..JOINTS).find(|&j| msg.sample_time_nanos[j].abs_diff(log_time) > NEAR_NANOS)
+            (0..JOINTS).find(|&j| msg.sample_offset_nanos[j].unsigned_abs() > NEAR_NANOS as u64)
         {
             return bad(
                 format!(
-                    "joint{j} sample time {} ns is more than 10 s from the log time {log_time} ns",
-                    msg.sample_time_nanos[j]
+                    "joint{j} sample offset {} ns is more than 10 s from the log time {log_time} ns",
+                    msg.sample_offset_nanos[j]
                 ),
                 &mut self.rec.loss,
             );
         }
+        let sample_time = |j: usize| log_time as i64 + msg.sample_offset_nanos[j];
         let ticks = &mut self.rec.ticks;
         if let Some(j) = (0..JOINTS).find(|&j| {
             ticks.sample_time_nanos[j]
                 .last()
-                .is_some_and(|&last| msg.sample_time_nanos[j] as i64 <= last)
+                .is_some_and(|&last| sample_time(j) <= last)
         }) {
             return bad(
                 format!(
                     "joint{j} sample time {} ns does not come after the previous tick's {} ns",
-                    msg.sample_time_nanos[j],
+                    sample_time(j),
                     ticks.sample_time_nanos[j]
                         .last()
                         .copied()
@@ -544,8 +560,8 @@ impl Collector<'_> {
         }
         ticks.log_time_nanos.push(log_time as i64);
         for j in 0..JOINTS {
-            ticks.sample_time_nanos[j].push(msg.sample_time_nanos[j] as i64);
-            ticks.duty[j].push(msg.duty[j]);
+            ticks.sample_time_nanos[j].push(sample_time(j));
+            ticks.duty[j].push(f64::from(msg.duty[j]));
             ticks.counts[j].push(msg.counts[j]);
         }
     }
@@ -589,6 +605,15 @@ mod tests {
                 metadata: cal,
             })
             .unwrap();
+            w.write_metadata(&mcap::records::Metadata {
+                name: META_RECORDER.into(),
+                metadata: [(
+                    KEY_LOG_FORMAT_VERSION.to_owned(),
+                    LOG_FORMAT_VERSION.to_string(),
+                )]
+                .into(),
+            })
+            .unwrap();
             w.attach(&mcap::Attachment {
                 log_time: 0,
                 create_time: 0,
@@ -603,9 +628,9 @@ mod tests {
                     tick: k,
                     duty: vec![0.1, 0.2, 0.3],
                     counts: vec![k as i64, -(k as i64), 7],
-                    sample_time_nanos: vec![t; 3],
+                    sample_offset_nanos: vec![0; 3],
                     q_rad: vec![0.0; 3],
-                    lateness_nanos: 0,
+                    lateness_micros: 0,
                 };
                 let header = mcap::records::MessageHeader {
                     channel_id: cid,
@@ -711,6 +736,23 @@ mod tests {
                 && err.contains("legjoints.LegJoints"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_file_of_another_log_format_version_is_refused_by_name() {
+        let mut rec = read(&synthetic(10, 4096)).unwrap();
+        rec.require_joints().unwrap();
+        let recorder = rec.metadata.get_mut(META_RECORDER).unwrap();
+        recorder.insert(KEY_LOG_FORMAT_VERSION.to_owned(), "3".to_owned());
+        let err = rec.require_joints().unwrap_err().to_string();
+        assert!(
+            err.contains("test.mcap") && err.contains("version 3"),
+            "{err}"
+        );
+        // Files from before the key existed are version 1.
+        rec.metadata.get_mut(META_RECORDER).unwrap().clear();
+        let err = rec.require_joints().unwrap_err().to_string();
+        assert!(err.contains("version 1"), "{err}");
     }
 
     #[test]

@@ -107,11 +107,14 @@ fn raw(records: &[TickRecord], path: &Path, chunk_ticks: usize, level: u32) -> u
     for r in records {
         let msg = LegJoints {
             tick: r.tick,
-            duty: r.duty.to_vec(),
+            duty: r.duty.map(|d| d as f32).to_vec(),
             counts: r.counts.to_vec(),
-            sample_time_nanos: r.sample_time_nanos.to_vec(),
-            q_rad: r.q_rad.to_vec(),
-            lateness_nanos: r.lateness_nanos,
+            sample_offset_nanos: r
+                .sample_time_nanos
+                .map(|s| s.wrapping_sub(r.log_time_nanos) as i64)
+                .to_vec(),
+            q_rad: r.q_rad.map(|q| q as f32).to_vec(),
+            lateness_micros: r.lateness_nanos / 1000,
         };
         buf.clear();
         Encode::encode(&msg, &mut buf).unwrap();

@@ -159,9 +159,9 @@ fn main() {
         tick: k,
         duty: vec![0.1, 0.2, 0.3],
         counts: vec![k as i64, -(k as i64), 0],
-        sample_time_nanos: vec![k; 3],
+        sample_offset_nanos: vec![0; 3],
         q_rad: vec![0.0; 3],
-        lateness_nanos: -1,
+        lateness_micros: -1,
     });
     println!("wrote probes to {}", dir.display());
 }

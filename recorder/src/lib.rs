@@ -24,6 +24,7 @@ mod stop_flags;
 mod validate;
 mod watchdog;
 
+pub mod live;
 pub mod log_format;
 pub mod sim;
 

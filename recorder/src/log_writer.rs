@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 
 use foxglove::Encode;
 
+use crate::live::LiveFeed;
 use crate::log_format::{
     ATTACHMENT_CONFIG, ATTACHMENT_CONFIG_MEDIA_TYPE, FrameTransforms, LegJoints, LoopDiagnostics,
     MCAP_PROFILE, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
@@ -77,6 +78,8 @@ pub struct WriterOptions {
     /// clock (`--sim-fast`), where the loop outruns any disk and there is no
     /// real time to keep: dropping there would lose data for nothing.
     pub backpressure: bool,
+    /// Each record, once written, is offered to the live view (which drops rather than waits).
+    pub live: Option<LiveFeed>,
 }
 
 impl Default for WriterOptions {
@@ -89,6 +92,7 @@ impl Default for WriterOptions {
             compression_level: 0,
             message_indexes: false,
             backpressure: false,
+            live: None,
         }
     }
 }
@@ -130,7 +134,9 @@ pub enum Sent {
 type McapFile = mcap::Writer<BufWriter<File>>;
 
 /// How often the writer thread looks at the queue.
-const WRITER_POLL: Duration = Duration::from_millis(10);
+/// 50 ms: 20 wake-ups/s instead of 100 (each costs ~40 µs of kernel time on a VM); the
+/// queue holds 2 s of ticks, and a flush is still on time to the poll.
+const WRITER_POLL: Duration = Duration::from_millis(50);
 
 struct Channels {
     joints: u16,
@@ -215,6 +221,7 @@ impl LogHandle {
         let backpressure = options.backpressure;
         let (end_tx, end_rx) = sync_channel(1);
         let transforms = options.transforms.take();
+        let live = options.live.take();
         let join = std::thread::Builder::new()
             .name("mcap-writer".into())
             .spawn(move || {
@@ -228,6 +235,7 @@ impl LogHandle {
                     report: WriterReport::default(),
                     buf: Vec::with_capacity(512),
                     joints: LegJoints::default(),
+                    live,
                 };
                 state.run(rx, end_rx)
             })
@@ -310,6 +318,7 @@ struct WriterThread {
     report: WriterReport,
     buf: Vec<u8>,
     joints: LegJoints,
+    live: Option<LiveFeed>,
 }
 
 impl WriterThread {
@@ -321,12 +330,17 @@ impl WriterThread {
         let mut next_flush = Instant::now() + self.flush_interval;
         loop {
             // Poll instead of blocking in recv: the loop's try_send then never
-            // has to wake this thread (no futex syscall per tick); 10 ms of
+            // has to wake this thread (no futex syscall per tick); 50 ms of
             // latency on the way to disk costs nothing.
             let mut disconnected = false;
             loop {
                 match rx.try_recv() {
-                    Ok(item) => self.write_item(item)?,
+                    Ok(item) => {
+                        if let Some(live) = &self.live {
+                            live.offer(&item);
+                        }
+                        self.write_item(item)?
+                    }
                     Err(TryRecvError::Empty) => break,
                     Err(TryRecvError::Disconnected) => {
                         disconnected = true;
@@ -383,16 +397,7 @@ impl WriterThread {
         match item {
             LogItem::Tick(t) => self.write_tick(&t),
             LogItem::Loop(w) => {
-                let msg = LoopDiagnostics {
-                    tick: w.tick,
-                    loop_rate_hz: w.loop_rate_hz,
-                    worst_lateness_nanos: w.worst_lateness_nanos,
-                    worst_compute_nanos: w.worst_compute_nanos,
-                    overruns: w.overruns,
-                    dropped_records: w.dropped_records,
-                    illegal_transitions: w.illegal_transitions.to_vec(),
-                    missed_events: w.missed_events.to_vec(),
-                };
+                let msg = loop_message(&w);
                 let (ch, seq) = (self.channels.loop_diag, self.report.messages_written);
                 self.write_encoded(&msg, ch, seq, w.log_time_nanos, "LoopDiagnostics")
             }
@@ -403,17 +408,7 @@ impl WriterThread {
     fn write_tick(&mut self, t: &TickRecord) -> Result<(), LogError> {
         // Reuse the message's vectors: no allocation per tick.
         let mut msg = std::mem::take(&mut self.joints);
-        msg.tick = t.tick;
-        msg.lateness_nanos = t.lateness_nanos;
-        msg.duty.clear();
-        msg.duty.extend_from_slice(&t.duty);
-        msg.counts.clear();
-        msg.counts.extend_from_slice(&t.counts);
-        msg.sample_time_nanos.clear();
-        msg.sample_time_nanos
-            .extend_from_slice(&t.sample_time_nanos);
-        msg.q_rad.clear();
-        msg.q_rad.extend_from_slice(&t.q_rad);
+        fill_joints_message(&mut msg, t);
         let seq = self.report.messages_written;
         let result = self.write_encoded(
             &msg,
@@ -469,5 +464,38 @@ impl WriterThread {
         result?;
         self.report.messages_written += 1;
         Ok(())
+    }
+}
+
+/// The `/leg/joints` message of a tick, written into `msg`'s vectors (no allocation once they
+/// have grown). One conversion for the file and the live view.
+pub fn fill_joints_message(msg: &mut LegJoints, t: &TickRecord) {
+    msg.tick = t.tick;
+    msg.lateness_micros = t.lateness_nanos / 1000;
+    msg.duty.clear();
+    // Exact: the loop quantises duty to multiples of 2^-16 (`quantise_duty`).
+    msg.duty.extend(t.duty.map(|d| d as f32));
+    msg.counts.clear();
+    msg.counts.extend_from_slice(&t.counts);
+    msg.sample_offset_nanos.clear();
+    msg.sample_offset_nanos.extend(
+        t.sample_time_nanos
+            .map(|s| s.wrapping_sub(t.log_time_nanos) as i64),
+    );
+    msg.q_rad.clear();
+    msg.q_rad.extend(t.q_rad.map(|q| q as f32));
+}
+
+/// The `/leg/loop` message of a loop window.
+pub fn loop_message(w: &LoopWindow) -> LoopDiagnostics {
+    LoopDiagnostics {
+        tick: w.tick,
+        loop_rate_hz: w.loop_rate_hz,
+        worst_lateness_nanos: w.worst_lateness_nanos,
+        worst_compute_nanos: w.worst_compute_nanos,
+        overruns: w.overruns,
+        dropped_records: w.dropped_records,
+        illegal_transitions: w.illegal_transitions.to_vec(),
+        missed_events: w.missed_events.to_vec(),
     }
 }

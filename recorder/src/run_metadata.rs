@@ -29,6 +29,7 @@ pub fn recorder_metadata(config: &Config, run: &RunInfo) -> BTreeMap<String, Str
         m.insert(k.to_string(), v);
     };
     put(KEY_SOFTWARE_VERSION, env!("CARGO_PKG_VERSION").to_string());
+    put(KEY_LOG_FORMAT_VERSION, LOG_FORMAT_VERSION.to_string());
     put(KEY_BACKEND, run.backend.clone());
     put(KEY_COMMAND_LINE, run.command_line.clone());
     put(KEY_PROFILE, run.profile.clone());
@@ -49,7 +50,8 @@ pub fn recorder_metadata(config: &Config, run: &RunInfo) -> BTreeMap<String, Str
     put(KEY_JOINT_NAMES, names.join(","));
     put(
         KEY_DUTY_SEMANTICS,
-        "duty[j] of tick k is applied from sample_time_nanos[k] until sample_time_nanos[k+1]"
+        "duty[j] of tick k is applied from sample time k until sample time k+1 \
+         (sample time = log_time + sample_offset_nanos[j])"
             .into(),
     );
     m

@@ -85,19 +85,28 @@ fn ideal_sim_replays_to_machine_precision() {
     let plant = Plant::with_actuators(SpatialLeg::new(leg), [0, 1, 2].map(|j| actuator(&log, j)));
     let mut state = LegState::default();
     let mut worst = 0.0f64;
+    // The exact angle is in the counts (2^30 cycles per motor turn with --sim-ideal); `q_rad`
+    // is a float for plots.
+    let counts_per_rad = [0, 1, 2].map(|j| {
+        log.meta_f64(META_CALIBRATION, &joint_key(j, JF_COUNTS_PER_RAD))
+            .unwrap()
+    });
     for w in log.joints.windows(2) {
-        let (a, b) = (&w[0].1, &w[1].1);
-        let dt = (b.sample_time_nanos[0] - a.sample_time_nanos[0]) as f64 * 1e-9;
-        let duty = Vector3::new(a.duty[0], a.duty[1], a.duty[2]);
+        let ((ta, a), (tb, b)) = (&w[0], &w[1]);
+        let dt = (b.sample_time_nanos(*tb, 0).unwrap() - a.sample_time_nanos(*ta, 0).unwrap())
+            as f64
+            * 1e-9;
+        let duty = Vector3::from_iterator(a.duty.iter().map(|&d| f64::from(d)));
         state = plant.step_rk4(&state, &Command::Duty(duty), dt).unwrap();
-        for j in 0..3 {
-            worst = worst.max((state.q_rad[j] - b.q_rad[j]).abs());
+        for (j, cpr) in counts_per_rad.iter().enumerate() {
+            let q = b.counts[j] as f64 / cpr;
+            worst = worst.max((state.q_rad[j] - q).abs());
         }
     }
     let travel: f64 = log
         .joints
         .iter()
-        .map(|(_, m)| m.q_rad[1].abs())
+        .map(|(_, m)| f64::from(m.q_rad[1]).abs())
         .fold(0.0, f64::max);
     assert!(
         travel > 0.1,

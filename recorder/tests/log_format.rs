@@ -12,9 +12,9 @@ fn derive_encoding_and_prost_decoding_agree() {
         tick: 123_456,
         duty: vec![0.5, -0.25, 0.0],
         counts: vec![-3200, 0, 17],
-        sample_time_nanos: vec![1_000_000_001, 1_000_000_002, u64::MAX / 3],
-        q_rad: vec![-std::f64::consts::PI, 1e-9, 2.5],
-        lateness_nanos: -42,
+        sample_offset_nanos: vec![0, -2, i64::MAX / 3],
+        q_rad: vec![-std::f32::consts::PI, 1e-9, 2.5],
+        lateness_micros: -42,
     };
     let mut buf = Vec::new();
     Encode::encode(&m, &mut buf).unwrap();

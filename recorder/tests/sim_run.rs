@@ -41,11 +41,15 @@ fn sim_run_writes_every_channel_metadata_and_attachment() {
     for (k, (log_time, m)) in log.joints.iter().enumerate() {
         assert_eq!(m.tick, k as u64);
         assert_eq!(m.duty.len(), 3);
-        assert_eq!(*log_time, m.sample_time_nanos[0]);
+        assert_eq!(m.sample_offset_nanos, [0; 3], "the sim samples at log_time");
+        assert_eq!(m.sample_time_nanos(*log_time, 0), Some(*log_time as i64));
         for (j, moved) in moved.iter_mut().enumerate() {
-            assert!(m.duty[j].abs() <= cfg.duty_limit);
+            assert!(f64::from(m.duty[j]).abs() <= cfg.duty_limit);
             let q = m.counts[j] as f64 / cfg.joints[j].counts_per_rad();
-            assert_eq!(m.q_rad[j], q, "q_rad must be counts / counts_per_rad");
+            assert_eq!(
+                m.q_rad[j], q as f32,
+                "q_rad must be counts / counts_per_rad"
+            );
             *moved |= m.counts[j] != 0;
         }
     }
@@ -164,10 +168,10 @@ fn seeded_sim_runs_repeat_and_seeds_differ() {
         LogReader::open(&out).unwrap()
     };
     let (a, b, c) = (run("a.mcap", "7"), run("b.mcap", "7"), run("c.mcap", "8"));
-    let key = |l: &LogReader| -> Vec<(Vec<i64>, Vec<f64>, i64)> {
+    let key = |l: &LogReader| -> Vec<(Vec<i64>, Vec<f32>, i64)> {
         l.joints
             .iter()
-            .map(|(_, m)| (m.counts.clone(), m.duty.clone(), m.lateness_nanos))
+            .map(|(_, m)| (m.counts.clone(), m.duty.clone(), m.lateness_micros))
             .collect()
     };
     assert_eq!(key(&a), key(&b));
@@ -276,7 +280,7 @@ fn hold_reaches_the_target_angles() {
     let last = &log.joints.last().unwrap().1;
     for (j, target) in [0.2, 0.5, -0.4].into_iter().enumerate() {
         assert!(
-            (last.q_rad[j] - target).abs() < 0.05,
+            (f64::from(last.q_rad[j]) - target).abs() < 0.05,
             "joint {j}: {} vs {target}",
             last.q_rad[j]
         );
@@ -344,7 +348,9 @@ fn csv_profile_is_followed() {
     );
     let log = LogReader::open(&out).unwrap();
     let q = recorder::quantise_duty;
-    assert_eq!(log.joints[10].1.duty, vec![q(0.1), 0.0, 0.0]);
+    // `as f32` is exact for a quantised duty (a multiple of 2^-16 in [-1, 1]).
+    assert_eq!(log.joints[10].1.duty, vec![q(0.1) as f32, 0.0, 0.0]);
+    assert_eq!(f64::from(q(0.1) as f32), q(0.1));
     assert!((q(0.1) - 0.1).abs() <= recorder::DUTY_STEP);
     assert_eq!(log.joints[60].1.duty, vec![0.0, -0.25, 0.0]);
     assert_eq!(log.joints[120].1.duty, vec![0.0, 0.0, 0.0]);

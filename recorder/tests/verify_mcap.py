@@ -49,7 +49,7 @@ def main(path):
                 if message.log_time <= last_time:
                     fail("log_time not increasing")
                 last_time = message.log_time
-                for field in ("duty", "counts", "sample_time_nanos", "q_rad"):
+                for field in ("duty", "counts", "sample_offset_nanos", "q_rad"):
                     if len(getattr(decoded, field)) != 3:
                         fail(f"{field} has {len(getattr(decoded, field))} values")
                 if any(abs(d) > 1.0 for d in decoded.duty):

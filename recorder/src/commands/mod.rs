@@ -1,6 +1,7 @@
 //! Command-line interface: `recorder [OPTIONS]` records; subcommands do the rest.
 
 mod default_config;
+mod live_args;
 mod motors_off;
 mod record;
 

@@ -88,6 +88,8 @@ pub struct RecordArgs {
     /// No status line even on a terminal.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub live: super::live_args::LiveArgs,
     /// Test hook: append every simulated pin write to this file.
     #[arg(long, hide = true)]
     pub sim_pin_log: Option<PathBuf>,
@@ -292,6 +294,27 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     } else {
         (config.loop_rate_hz / config.viz_rate_hz).round().max(1.0) as u64
     };
+    // Before the file: a port in use is an error before anything was written.
+    let live = if args.live.any() {
+        let view = recorder::live::LiveView::start(&recorder::live::LiveOptions {
+            foxglove_bind: args.live.foxglove_bind(),
+            rerun_url: args.live.rerun_connect.clone(),
+            tf_every_n_ticks: tf_every,
+            leg: leg_params,
+            joint_names: std::array::from_fn(|j| config.joints[j].name.clone()),
+            realtime_minus_monotonic_nanos: offset,
+        })
+        .context("starting the live view")?;
+        if let Some(addr) = view.foxglove_addr {
+            eprintln!("recorder: live: Foxglove WebSocket on ws://{addr}");
+        }
+        if let Some(url) = &args.live.rerun_connect {
+            eprintln!("recorder: live: streaming to Rerun at {url}");
+        }
+        Some(view)
+    } else {
+        None
+    };
     let writer_options = WriterOptions {
         flush_interval: Duration::from_secs_f64(config.flush_interval_secs),
         // Two seconds of ticks: rides out an SD card's slow fdatasync.
@@ -301,6 +324,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             recorder::leg_transforms(&leg_params, t, q)
         })),
         backpressure: args.sim_fast,
+        live: live.as_ref().map(|v| v.feed()),
         ..WriterOptions::default()
     };
     let header = FileHeader {
@@ -396,6 +420,15 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     let report = log
         .finish(run_end(&outcome.exit.describe(), Some(&outcome)))
         .with_context(|| format!("writing {}", out.display()));
+    if let Some(view) = live {
+        let dropped = view.dropped();
+        view.finish();
+        if dropped > 0 {
+            eprintln!(
+                "recorder: live view missed {dropped} records (viewers too slow; the file has them)"
+            );
+        }
+    }
     if outcome.dropped_records > 0 {
         eprintln!(
             "recorder: warning: {} tick records dropped (writer queue full)",

@@ -15,6 +15,12 @@ pub const META_RUN_END: &str = "run_end";
 
 // --- recorder ---
 pub const KEY_SOFTWARE_VERSION: &str = "software_version";
+/// The log format's version ([`LOG_FORMAT_VERSION`]); readers refuse others.
+pub const KEY_LOG_FORMAT_VERSION: &str = "log_format_version";
+/// Bumped whenever a message's fields change meaning or type. 2: `duty` and
+/// `q_rad` as float, sample times as offsets from the message's log_time.
+/// Files without the key are version 1.
+pub const LOG_FORMAT_VERSION: u32 = 2;
 pub const KEY_BACKEND: &str = "backend";
 pub const KEY_COMMAND_LINE: &str = "command_line";
 pub const KEY_PROFILE: &str = "profile";

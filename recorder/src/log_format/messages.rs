@@ -13,22 +13,27 @@ pub struct LegJoints {
     #[prost(uint64, tag = "1")]
     pub tick: u64,
     /// Signed duty per joint in [-1, 1] written at this tick and held until the
-    /// next tick's sample time (+ drives towards +q).
-    #[prost(double, repeated, tag = "2")]
-    pub duty: Vec<f64>,
+    /// next tick's sample time (+ drives towards +q). A multiple of 2^-16
+    /// (`DUTY_STEP`), so `float` holds it exactly.
+    #[prost(float, repeated, tag = "2")]
+    pub duty: Vec<f32>,
     /// Encoder counts per joint, ×4 quadrature, `encoder_inverted` applied; 0 at start.
     #[prost(sint64, repeated, tag = "3")]
     pub counts: Vec<i64>,
-    /// CLOCK_MONOTONIC time each joint's counts were sampled at, ns.
-    #[prost(uint64, repeated, tag = "4")]
-    pub sample_time_nanos: Vec<u64>,
-    /// Joint angle per joint, rad: counts / counts_per_rad (the sim's exact
-    /// angle when run with `--sim-ideal`).
-    #[prost(double, repeated, tag = "5")]
-    pub q_rad: Vec<f64>,
-    /// How late this tick woke up after its deadline, ns (negative: early).
+    /// When each joint's counts were sampled, relative to this message's
+    /// log_time, ns: sample time on CLOCK_MONOTONIC = log_time + offset.
+    /// An offset, not an absolute time, because it is small and so a short varint.
+    #[prost(sint64, repeated, tag = "4")]
+    pub sample_offset_nanos: Vec<i64>,
+    /// Joint angle per joint, rad: counts / counts_per_rad, rounded to `float`
+    /// (for plots; the analyzer derives angles from `counts`, exactly).
+    #[prost(float, repeated, tag = "5")]
+    pub q_rad: Vec<f32>,
+    /// How late this tick woke up after its deadline, µs, rounded towards zero
+    /// (negative: early). Microseconds, not ns: the ns digits are noise that
+    /// costs ~2 bytes per tick compressed; the exact times are in log_time.
     #[prost(sint64, tag = "6")]
-    pub lateness_nanos: i64,
+    pub lateness_micros: i64,
 }
 
 /// Loop health over the last window (topic [`super::TOPIC_LOOP`]).
@@ -58,4 +63,14 @@ pub struct LoopDiagnostics {
     /// Kernel edge events lost per joint since start (sequence gaps).
     #[prost(uint64, repeated, tag = "8")]
     pub missed_events: Vec<u64>,
+}
+
+impl LegJoints {
+    /// Joint `joint`'s sample time on CLOCK_MONOTONIC, ns, for a message logged at
+    /// `log_time_nanos`: log_time + `sample_offset_nanos[joint]`. `None` when the
+    /// joint is missing or the sum leaves i64.
+    pub fn sample_time_nanos(&self, log_time_nanos: u64, joint: usize) -> Option<i64> {
+        let offset = *self.sample_offset_nanos.get(joint)?;
+        i64::try_from(log_time_nanos).ok()?.checked_add(offset)
+    }
 }
