@@ -17,8 +17,8 @@ use std::time::{Duration, Instant};
 use foxglove::Encode;
 
 use crate::log_format::{
-    ATTACHMENT_CONFIG, ATTACHMENT_CONFIG_MEDIA_TYPE, FrameTransforms, LegJoints, LoopDiagnostics,
-    MCAP_PROFILE, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
+    ATTACHMENT_CONFIG, ATTACHMENT_CONFIG_MEDIA_TYPE, ATTACHMENT_URDF, ATTACHMENT_URDF_MEDIA_TYPE,
+    FrameTransforms, LegJoints, LoopDiagnostics, MCAP_PROFILE, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
 };
 use crate::{JOINT_COUNT, LogError};
 
@@ -93,11 +93,13 @@ impl Default for WriterOptions {
     }
 }
 
-/// Records written before any message: metadata and the config attachment.
+/// Records written before any message: metadata and the config and URDF attachments.
 #[derive(Debug, Clone, Default)]
 pub struct FileHeader {
     pub metadata: Vec<(String, BTreeMap<String, String>)>,
     pub config_toml: Option<String>,
+    /// The leg's URDF, attached as `log_format::ATTACHMENT_URDF`.
+    pub urdf: Option<String>,
     pub start_log_time_nanos: u64,
 }
 
@@ -194,6 +196,15 @@ fn open(
             name: ATTACHMENT_CONFIG.to_string(),
             media_type: ATTACHMENT_CONFIG_MEDIA_TYPE.to_string(),
             data: std::borrow::Cow::Owned(toml.clone().into_bytes()),
+        })?;
+    }
+    if let Some(urdf) = &header.urdf {
+        w.attach(&mcap::Attachment {
+            log_time: header.start_log_time_nanos,
+            create_time: header.start_log_time_nanos,
+            name: ATTACHMENT_URDF.to_string(),
+            media_type: ATTACHMENT_URDF_MEDIA_TYPE.to_string(),
+            data: std::borrow::Cow::Owned(urdf.clone().into_bytes()),
         })?;
     }
     // The header and metadata are on disk before the first tick.

@@ -68,9 +68,12 @@ def main(path):
         names = {m.name for m in reader.iter_metadata()}
         if not METADATA <= names:
             fail(f"metadata records {names}")
-        attachments = [a.name for a in reader.iter_attachments()]
-        if attachments != ["config.toml"]:
-            fail(f"attachments {attachments}")
+        attachments = {a.name: a for a in reader.iter_attachments()}
+        if sorted(attachments) != ["config.toml", "minibot_leg.urdf"]:
+            fail(f"attachments {sorted(attachments)}")
+        urdf = attachments["minibot_leg.urdf"]
+        if urdf.media_type != "application/xml" or b"<robot" not in urdf.data:
+            fail(f"URDF attachment: {urdf.media_type}, {urdf.data[:60]!r}")
     for topic in sorted(counts):
         print(topic, counts[topic])
 

@@ -3,6 +3,7 @@
 mod default_config;
 mod motors_off;
 mod record;
+mod urdf;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +28,9 @@ pub enum Command {
     MotorsOff(motors_off::MotorsOffArgs),
     /// Print the built-in default configuration as TOML.
     DefaultConfig,
+    /// Print the URDF of the leg (links named like the recording's `/tf` frames) or, with
+    /// `--robot`, of the four-legged robot, generated from the model's parameters.
+    Urdf(urdf::UrdfArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -35,5 +39,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Record(args)) => record::run(*args),
         Some(Command::MotorsOff(args)) => motors_off::run(args),
         Some(Command::DefaultConfig) => default_config::run(),
+        Some(Command::Urdf(args)) => urdf::run(args),
     }
 }

@@ -145,7 +145,7 @@ fn parse_fault(text: &str) -> anyhow::Result<InjectedFault> {
     })
 }
 
-fn nominal_leg(config: &Config) -> dynamics::LegParams {
+pub fn nominal_leg(config: &Config) -> dynamics::LegParams {
     match config.robot.preset.as_str() {
         "paper" => dynamics::LegParams::paper(),
         _ => dynamics::LegParams::si(),
@@ -306,6 +306,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     let header = FileHeader {
         metadata,
         config_toml: Some(config_text),
+        urdf: Some(super::urdf::urdf_for(&config, false)),
         start_log_time_nanos: backend.clock.now_nanos(),
     };
     let log = LogHandle::create(&out, writer_options, header)

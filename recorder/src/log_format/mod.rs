@@ -8,15 +8,20 @@
 //! field numbers follow declaration order (the derive's rule) and a test checks
 //! that the two encodings agree.
 
+mod analysis;
 mod keys;
 mod messages;
 mod reader;
 mod topics;
+mod urdf;
 
 pub use keys::*;
 pub use messages::{LegJoints, LoopDiagnostics};
 pub use reader::{LogReader, ReadError, SchemaInfo};
 pub use topics::*;
+
+pub use analysis::*;
+pub use urdf::{ATTACHMENT_URDF, ATTACHMENT_URDF_MEDIA_TYPE, leg_urdf, robot_urdf};
 
 /// Re-export of the well-known Foxglove schemas we use, for readers.
 pub use foxglove::messages::{FrameTransform, FrameTransforms, Quaternion, Vector3};
