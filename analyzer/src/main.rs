@@ -11,6 +11,7 @@ mod analysis;
 mod cli;
 mod commands;
 mod error;
+mod mcap_out;
 mod metrics;
 mod model_params;
 mod recording;

@@ -59,3 +59,11 @@ pub fn scratch(test: &str) -> PathBuf {
 pub fn rerun_cli() -> Command {
     Command::new("rerun")
 }
+
+/// The workspace root (where docs/ and the scripts live).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ is in the workspace")
+        .to_owned()
+}

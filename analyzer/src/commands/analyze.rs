@@ -13,6 +13,7 @@ use recorder::log_format::{
 use crate::Outcome;
 use crate::aligned_table;
 use crate::analysis::{self, AnalysisOptions};
+use crate::mcap_out;
 use crate::model_params::ModelParams;
 use crate::recording::Recording;
 use crate::report;
@@ -48,6 +49,11 @@ pub struct AnalyzeArgs {
     /// Write the aligned table (one row per tick) to a .parquet or .csv file.
     #[arg(long, value_name = "FILE")]
     pub export: Option<PathBuf>,
+
+    /// Write a copy of the recording with the predicted and error channels beside the measured
+    /// ones (`/analysis/joints`, the predicted leg on `/analysis/tf`), for Foxglove.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub mcap_out: Option<PathBuf>,
 
     /// Do not log to Rerun at all (report only).
     #[arg(long)]
@@ -120,6 +126,17 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
             df.height(),
             df.width(),
             path.display()
+        );
+    }
+    if let Some(path) = &args.mcap_out {
+        progress.stage("mcap_out", &format!("writing {}", path.display()));
+        let written = mcap_out::write(input, path, &a, &source)?;
+        eprintln!(
+            "wrote {} ({} messages copied, {} predictions, {} predicted legs)",
+            path.display(),
+            written.copied_messages,
+            written.prediction_messages,
+            written.predicted_transforms
         );
     }
     if !args.no_rerun {

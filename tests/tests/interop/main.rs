@@ -12,7 +12,7 @@ mod layout;
 mod mcap_out;
 mod urdf;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use minibot_tests::{ok, run};
 
@@ -31,12 +31,4 @@ pub fn record(out: &Path, secs: f64, extra: &[&str]) {
     ];
     args.extend_from_slice(extra);
     ok(&run("recorder", &args));
-}
-
-/// The workspace root (docs/ lives there).
-pub fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_owned()
 }

@@ -1,0 +1,339 @@
+//! `analyzer RUN.mcap --mcap-out analysis.mcap`: the input's records (schemas, channels,
+//! messages, metadata, attachments) copied as they are, with the prediction beside them, so a
+//! Foxglove user sees measured against predicted without Rerun:
+//!
+//! - `/analysis/joints` (`JointPrediction`, protobuf): one per analysed tick, at that tick's
+//!   log time, written right after its `/leg/joints` message;
+//! - `/analysis/tf` (`foxglove.FrameTransforms`): the k-step-ahead predicted leg, frames
+//!   `predicted/…`, at the log time of each of the input's `/tf` messages;
+//! - metadata `analysis`: horizon, state fit, where the parameters came from.
+//!
+//! Names and fields are `recorder::log_format`'s; nothing here spells a topic.
+
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use dynamics::{LegModel, Vector3};
+use foxglove::Encode;
+use mcap::records::{MessageHeader, Metadata, Record};
+use prost::Message as _;
+use recorder::log_format::{
+    FRAME_BODY, FRAME_PREFIX_PREDICTED, FrameTransform, FrameTransforms, JointPrediction,
+    LegJoints, META_ANALYSIS, Quaternion, TOPIC_ANALYSIS_JOINTS, TOPIC_ANALYSIS_TF, TOPIC_JOINTS,
+    TOPIC_TF, Vector3 as FoxVector3,
+};
+
+use crate::analysis::Analysis;
+use crate::error::ReadError;
+use crate::recording::{JOINTS, scan_records};
+
+type Writer = mcap::Writer<BufWriter<std::fs::File>>;
+
+/// What was written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct McapOutSummary {
+    pub copied_messages: u64,
+    pub prediction_messages: u64,
+    pub predicted_transforms: u64,
+}
+
+/// Copies `input` to `out` with the prediction channels of `a` added.
+pub fn write(
+    input: &Path,
+    out: &Path,
+    a: &Analysis,
+    params_source: &str,
+) -> Result<McapOutSummary> {
+    if out == input || (out.exists() && out.canonicalize().ok() == input.canonicalize().ok()) {
+        bail!(
+            "--mcap-out {} is the input file; write the analysis elsewhere",
+            out.display()
+        );
+    }
+    let bytes = std::fs::read(input).with_context(|| format!("cannot read {}", input.display()))?;
+    let file =
+        std::fs::File::create(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut writer = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .profile(recorder::log_format::MCAP_PROFILE)
+        .library(format!("minibot-analyzer {}", env!("CARGO_PKG_VERSION")))
+        .create(BufWriter::new(file))
+        .with_context(|| format!("cannot start {}", out.display()))?;
+    let mut copy = Copier {
+        rows: Rows::new(a),
+        joints_channel: add_channel::<JointPrediction>(&mut writer, TOPIC_ANALYSIS_JOINTS)?,
+        tf_channel: add_channel::<FrameTransforms>(&mut writer, TOPIC_ANALYSIS_TF)?,
+        writer,
+        schema_ids: BTreeMap::new(),
+        channels: BTreeMap::new(),
+        summary: McapOutSummary {
+            copied_messages: 0,
+            prediction_messages: 0,
+            predicted_transforms: 0,
+        },
+        last_tf_row: None,
+    };
+    let mut failure: Option<anyhow::Error> = None;
+    let scan = scan_records(input, &bytes, &mut |record| {
+        copy.record(record).map_err(|e| {
+            failure = Some(e);
+            // Stops the scan; the real error is `failure`.
+            ReadError::NoTicks {
+                path: input.to_owned(),
+            }
+        })
+    });
+    if let Some(e) = failure {
+        return Err(e.context(format!("writing {}", out.display())));
+    }
+    scan?;
+    if copy.rows.next < copy.rows.len() {
+        bail!(
+            "{}: {} of {} analysed ticks were not found again in the file",
+            input.display(),
+            copy.rows.len() - copy.rows.next,
+            copy.rows.len()
+        );
+    }
+    let mut note = BTreeMap::new();
+    note.insert(
+        "horizon_secs".to_owned(),
+        a.options.horizon_secs.to_string(),
+    );
+    note.insert(
+        "state_fit_secs".to_owned(),
+        a.options.state_fit_secs.to_string(),
+    );
+    note.insert("parameters".to_owned(), params_source.to_owned());
+    note.insert("model".to_owned(), "spatial".to_owned());
+    note.insert("from".to_owned(), input.display().to_string());
+    note.insert(
+        "software_version".to_owned(),
+        env!("CARGO_PKG_VERSION").to_owned(),
+    );
+    copy.writer.write_metadata(&Metadata {
+        name: META_ANALYSIS.to_owned(),
+        metadata: note,
+    })?;
+    copy.writer
+        .finish()
+        .with_context(|| format!("finishing {}", out.display()))?;
+    Ok(copy.summary)
+}
+
+fn add_channel<T: Encode>(w: &mut Writer, topic: &str) -> Result<u16> {
+    let schema = T::get_schema().with_context(|| format!("no schema for {topic}"))?;
+    let id = w.add_schema(&schema.name, &schema.encoding, &schema.data)?;
+    Ok(w.add_channel(id, topic, &T::get_message_encoding(), &BTreeMap::new())?)
+}
+
+/// The analysis, one row per analysed tick, consumed in order.
+struct Rows<'a> {
+    a: &'a Analysis,
+    next: usize,
+    window: usize,
+}
+
+impl<'a> Rows<'a> {
+    fn new(a: &'a Analysis) -> Self {
+        Self {
+            a,
+            next: 0,
+            window: 0,
+        }
+    }
+    fn len(&self) -> usize {
+        self.a.log_time_nanos.len()
+    }
+
+    /// Row `k` as a message; `window` is the index of the horizon window it is in.
+    fn message(&self, k: usize, tick: u64, window: usize) -> JointPrediction {
+        let a = self.a;
+        let per_joint =
+            |v: &[Vec<f64>; JOINTS]| -> Vec<f64> { (0..JOINTS).map(|j| v[j][k]).collect() };
+        let measured = per_joint(&a.measured_q_rad);
+        let predicted = per_joint(&a.horizon_q_rad);
+        let open_loop = per_joint(&a.open_loop_q_rad);
+        let diff =
+            |p: &[f64]| -> Vec<f64> { p.iter().zip(&measured).map(|(p, m)| p - m).collect() };
+        let (qm, qp) = (
+            Vector3::from_column_slice(&measured),
+            Vector3::from_column_slice(&predicted),
+        );
+        let (om, op) = (a.model.link_ends(&qm), a.model.link_ends(&qp));
+        JointPrediction {
+            tick,
+            q_error_rad: diff(&predicted),
+            q_open_loop_error_rad: diff(&open_loop),
+            q_measured_rad: measured,
+            q_pred_rad: predicted,
+            q_open_loop_rad: open_loop,
+            link_end_error_m: (1..4).map(|i| (op[i] - om[i]).norm()).collect(),
+            window: window as u64,
+        }
+    }
+}
+
+struct Copier<'a> {
+    writer: Writer,
+    rows: Rows<'a>,
+    joints_channel: u16,
+    tf_channel: u16,
+    /// Input schema id → output schema id.
+    schema_ids: BTreeMap<u16, u16>,
+    /// Input channel id → (output channel id, topic).
+    channels: BTreeMap<u16, (u16, String)>,
+    summary: McapOutSummary,
+    /// The row whose predicted leg was last written.
+    last_tf_row: Option<usize>,
+}
+
+impl Copier<'_> {
+    fn record(&mut self, record: Record<'_>) -> Result<()> {
+        match record {
+            Record::Schema { header, data } if !self.schema_ids.contains_key(&header.id) => {
+                let id = self
+                    .writer
+                    .add_schema(&header.name, &header.encoding, &data)?;
+                self.schema_ids.insert(header.id, id);
+            }
+            Record::Channel(ch) if !self.channels.contains_key(&ch.id) => {
+                let schema = self.schema_ids.get(&ch.schema_id).copied().unwrap_or(0);
+                let id = self.writer.add_channel(
+                    schema,
+                    &ch.topic,
+                    &ch.message_encoding,
+                    &ch.metadata,
+                )?;
+                self.channels.insert(ch.id, (id, ch.topic));
+            }
+            Record::Message { header, data } => {
+                // A message on a channel never declared was counted as damage by the reader.
+                let Some((id, topic)) = self.channels.get(&header.channel_id).cloned() else {
+                    return Ok(());
+                };
+                self.writer.write_to_known_channel(
+                    &MessageHeader {
+                        channel_id: id,
+                        ..header
+                    },
+                    &data,
+                )?;
+                self.summary.copied_messages += 1;
+                match topic.as_str() {
+                    TOPIC_JOINTS => self.after_tick(header.log_time, &data)?,
+                    TOPIC_TF => self.after_tf(header.log_time)?,
+                    _ => {}
+                }
+            }
+            Record::Metadata(m) => self.writer.write_metadata(&m)?,
+            Record::Attachment { header, data, .. } => self.writer.attach(&mcap::Attachment {
+                log_time: header.log_time,
+                create_time: header.create_time,
+                name: header.name,
+                media_type: header.media_type,
+                data,
+            })?,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The prediction row of this tick, if the analysis kept the tick (it drops bad ones).
+    fn after_tick(&mut self, log_time: u64, data: &[u8]) -> Result<()> {
+        let k = self.rows.next;
+        if k >= self.rows.len() || self.rows.a.log_time_nanos[k] != log_time as i64 {
+            return Ok(());
+        }
+        let Ok(tick) = LegJoints::decode(data) else {
+            return Ok(());
+        };
+        let starts = &self.rows.a.horizon_window_starts;
+        while self.rows.window + 1 < starts.len() && starts[self.rows.window + 1] <= k {
+            self.rows.window += 1;
+        }
+        let msg = self.rows.message(k, tick.tick, self.rows.window);
+        let seq = self.summary.prediction_messages as u32;
+        self.write(self.joints_channel, seq, log_time, &msg)?;
+        self.summary.prediction_messages += 1;
+        self.rows.next += 1;
+        Ok(())
+    }
+
+    /// The predicted leg at the latest analysed tick at or before this `/tf`.
+    fn after_tf(&mut self, log_time: u64) -> Result<()> {
+        let Some(k) = self.rows.next.checked_sub(1) else {
+            return Ok(());
+        };
+        if self.last_tf_row == Some(k) {
+            return Ok(());
+        }
+        self.last_tf_row = Some(k);
+        let q: [f64; JOINTS] = std::array::from_fn(|j| self.rows.a.horizon_q_rad[j][k]);
+        let tf = predicted_transforms(&self.rows.a.model.params, log_time, &q);
+        let seq = self.summary.predicted_transforms as u32;
+        self.write(self.tf_channel, seq, log_time, &tf)?;
+        self.summary.predicted_transforms += 1;
+        Ok(())
+    }
+
+    fn write<T: Encode>(
+        &mut self,
+        channel_id: u16,
+        sequence: u32,
+        log_time: u64,
+        msg: &T,
+    ) -> Result<()> {
+        let mut buf = Vec::with_capacity(256);
+        msg.encode(&mut buf)
+            .map_err(|e| anyhow::anyhow!("encoding a message for channel {channel_id}: {e}"))?;
+        self.writer.write_to_known_channel(
+            &MessageHeader {
+                channel_id,
+                sequence,
+                log_time,
+                publish_time: log_time,
+            },
+            &buf,
+        )?;
+        Ok(())
+    }
+}
+
+/// The `/tf` chain at `q_rad` with every frame prefixed `predicted/`, hung from `body` by an
+/// identity `body → predicted/body`: Foxglove's URDF layer with frame prefix `predicted/` then
+/// finds every link of the URDF.
+pub fn predicted_transforms(
+    leg: &dynamics::LegParams,
+    log_time_nanos: u64,
+    q_rad: &[f64; JOINTS],
+) -> FrameTransforms {
+    let mut tf = recorder::leg_transforms(leg, log_time_nanos, q_rad);
+    let stamp = tf.transforms.first().and_then(|t| t.timestamp);
+    for t in &mut tf.transforms {
+        t.parent_frame_id = format!("{FRAME_PREFIX_PREDICTED}{}", t.parent_frame_id);
+        t.child_frame_id = format!("{FRAME_PREFIX_PREDICTED}{}", t.child_frame_id);
+    }
+    tf.transforms.insert(
+        0,
+        FrameTransform {
+            timestamp: stamp,
+            parent_frame_id: FRAME_BODY.to_owned(),
+            child_frame_id: format!("{FRAME_PREFIX_PREDICTED}{FRAME_BODY}"),
+            translation: Some(FoxVector3 {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+            }),
+            rotation: Some(Quaternion {
+                x: 0.0,
+                y: 0.0,
+                z: 0.0,
+                w: 1.0,
+            }),
+        },
+    );
+    tf
+}
