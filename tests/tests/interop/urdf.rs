@@ -136,9 +136,8 @@ fn the_robot_urdf_puts_each_leg_where_the_quadruped_does() {
 }
 
 #[test]
-fn the_urdf_follows_the_configured_preset_and_is_attached_to_each_recording() {
+fn the_leg_urdf_is_attached_to_each_recording_with_its_robot_record_lengths() {
     let dir = scratch("urdf_attached");
-    // A config whose preset changes nothing geometric still names the joints: use the default.
     let file = dir.join("run.mcap");
     crate::record(&file, 0.2, &[]);
     let log = LogReader::open(&file).unwrap();
