@@ -4,6 +4,7 @@ mod default_config;
 mod live_args;
 mod motors_off;
 mod record;
+mod urdf;
 
 use clap::{Parser, Subcommand};
 
@@ -28,6 +29,9 @@ pub enum Command {
     MotorsOff(motors_off::MotorsOffArgs),
     /// Print the built-in default configuration as TOML.
     DefaultConfig,
+    /// Print the URDF of the leg (links named like the recording's `/tf` frames) or, with
+    /// `--robot`, of the four-legged robot, generated from the model's parameters.
+    Urdf(urdf::UrdfArgs),
 }
 
 pub fn run(cli: Cli) -> anyhow::Result<()> {
@@ -36,5 +40,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Some(Command::Record(args)) => record::run(*args),
         Some(Command::MotorsOff(args)) => motors_off::run(args),
         Some(Command::DefaultConfig) => default_config::run(),
+        Some(Command::Urdf(args)) => urdf::run(args),
     }
 }
