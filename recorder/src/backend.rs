@@ -24,6 +24,8 @@ pub struct SimSetup {
     pub options: SimOptions,
     /// Virtual clock: as fast as the CPU allows, and repeatable.
     pub virtual_clock: bool,
+    /// Where the virtual clock starts, ns (None: the real CLOCK_MONOTONIC now).
+    pub virtual_clock_start_nanos: Option<u64>,
     /// Test hook: one line per pin write.
     pub pin_log: Option<File>,
 }
@@ -104,7 +106,7 @@ pub fn open_backend(
         } else {
             sim.options.timing_jitter_std_nanos
         };
-        let clock = VirtualClock::new(sim.options.seed, jitter);
+        let clock = VirtualClock::new(sim.options.seed, jitter, sim.virtual_clock_start_nanos);
         let encoders = leg.encoders(clock.reader());
         (Box::new(clock), encoders)
     } else {

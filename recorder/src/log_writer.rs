@@ -77,6 +77,11 @@ pub struct WriterOptions {
     /// clock (`--sim-fast`), where the loop outruns any disk and there is no
     /// real time to keep: dropping there would lose data for nothing.
     pub backpressure: bool,
+    /// Close chunks every `flush_interval` of log time (the tick before which the interval
+    /// ends opens a new chunk) instead of every `flush_interval` of wall-clock time. For runs
+    /// on a virtual clock: their chunks then fall where a real-time run's would, and the file
+    /// does not depend on how fast this machine is.
+    pub flush_on_log_time: bool,
 }
 
 impl Default for WriterOptions {
@@ -89,6 +94,7 @@ impl Default for WriterOptions {
             compression_level: 0,
             message_indexes: false,
             backpressure: false,
+            flush_on_log_time: false,
         }
     }
 }
@@ -225,6 +231,8 @@ impl LogHandle {
                     transforms,
                     tf_every: options.tf_every_n_ticks,
                     flush_interval: options.flush_interval,
+                    flush_on_log_time: options.flush_on_log_time,
+                    next_flush_log_time_nanos: None,
                     report: WriterReport::default(),
                     buf: Vec::with_capacity(512),
                     joints: LegJoints::default(),
@@ -307,6 +315,9 @@ struct WriterThread {
     transforms: Option<TransformFn>,
     tf_every: u64,
     flush_interval: Duration,
+    flush_on_log_time: bool,
+    /// With `flush_on_log_time`: the log time from which the next tick starts a new chunk.
+    next_flush_log_time_nanos: Option<u64>,
     report: WriterReport,
     buf: Vec<u8>,
     joints: LegJoints,
@@ -338,7 +349,7 @@ impl WriterThread {
                 break;
             }
             let now = Instant::now();
-            if now >= next_flush {
+            if !self.flush_on_log_time && now >= next_flush {
                 self.flush()?;
                 next_flush += self.flush_interval;
                 // After a long stall do not try to catch up with a burst of flushes.
@@ -401,6 +412,18 @@ impl WriterThread {
     }
 
     fn write_tick(&mut self, t: &TickRecord) -> Result<(), LogError> {
+        if self.flush_on_log_time {
+            let interval_nanos = (self.flush_interval.as_nanos() as u64).max(1);
+            let next = *self
+                .next_flush_log_time_nanos
+                .get_or_insert(t.log_time_nanos + interval_nanos);
+            if t.log_time_nanos >= next {
+                self.flush()?;
+                // After a gap longer than the interval: one new chunk, not a burst of empty ones.
+                let skipped = (t.log_time_nanos - next) / interval_nanos;
+                self.next_flush_log_time_nanos = Some(next + (skipped + 1) * interval_nanos);
+            }
+        }
         // Reuse the message's vectors: no allocation per tick.
         let mut msg = std::mem::take(&mut self.joints);
         msg.tick = t.tick;

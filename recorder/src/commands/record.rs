@@ -85,6 +85,15 @@ pub struct RecordArgs {
     /// Simulated leg on a virtual clock: runs as fast as possible, repeatably.
     #[arg(long)]
     pub sim_fast: bool,
+    /// Simulated leg only: start at rest at joint angles a,b,c (rad; q = 0 hangs straight down).
+    /// The encoders count from q = 0, as if the leg had been homed there.
+    #[arg(long, value_name = "A,B,C")]
+    pub sim_initial_q: Option<String>,
+    /// With --sim-fast: the run starts at this wall-clock time (ns since the Unix epoch) and the
+    /// virtual CLOCK_MONOTONIC at 1 s, instead of now. With the same seed and command line the
+    /// file then repeats byte for byte.
+    #[arg(long, requires = "sim_fast", value_name = "NANOS")]
+    pub sim_start_unix_nanos: Option<u64>,
     /// No status line even on a terminal.
     #[arg(long)]
     pub quiet: bool,
@@ -98,6 +107,10 @@ pub struct RecordArgs {
 
 /// Encoder resolution of the `--sim-ideal` leg, cycles per motor revolution.
 pub const IDEAL_ENCODER_CYCLES_PER_REV: u32 = 1 << 30;
+
+/// Where the virtual CLOCK_MONOTONIC starts with `--sim-start-unix-nanos`: 1 s after a pretend
+/// boot (not 0, so every log_time is positive and a "0 = unset" reader cannot mistake it).
+pub const SIM_FIXED_START_MONOTONIC_NANOS: u64 = 1_000_000_000;
 
 /// Reads (or defaults) and validates the config; returns it with its TOML text.
 pub fn load_config(path: Option<&Path>) -> anyhow::Result<(Config, String)> {
@@ -224,12 +237,21 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
 
     // 2. Hardware: pins are created low.
     let leg_params = nominal_leg(&config);
+    let initial_q_rad = args
+        .sim_initial_q
+        .as_deref()
+        .map(|q| parse_joint_list("--sim-initial-q", q))
+        .transpose()?;
     let sim_options = SimOptions {
         seed: args.seed,
         ideal: args.sim_ideal,
         encoder_noise_std_counts: args.sim_noise_counts,
         timing_jitter_std_nanos: args.sim_jitter_us * 1000.0,
+        initial_q_rad: initial_q_rad.unwrap_or_default(),
     };
+    let clock_start = args
+        .sim_start_unix_nanos
+        .map(|_| SIM_FIXED_START_MONOTONIC_NANOS);
     let choice = match args.backend {
         BackendArg::Auto => BackendChoice::Auto,
         BackendArg::Sim => BackendChoice::Sim,
@@ -242,12 +264,19 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         SimSetup {
             options: sim_options,
             virtual_clock: args.sim_fast,
+            virtual_clock_start_nanos: clock_start,
             pin_log,
         },
     )
     .context("opening the hardware backend")?;
     if let Some(note) = &backend.note {
         eprintln!("recorder: {note}");
+    }
+    if initial_q_rad.is_some() && backend.sim.is_none() {
+        bail!(
+            "--sim-initial-q applies to the simulated leg only (backend {})",
+            backend.name
+        );
     }
     let motors = SafeMotors::new(backend.motors);
     // From here on every way out switches the motors off: the guard on
@@ -259,7 +288,17 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         .context("installing SIGINT/SIGTERM handlers")?;
 
     // 3. The file: metadata and config first, then the writer thread.
-    let offset = recorder::realtime_minus_monotonic_nanos();
+    // A fixed start (--sim-start-unix-nanos) fixes the wall clock too, so the file repeats.
+    let (offset, start_realtime_nanos) = match args.sim_start_unix_nanos {
+        Some(unix) => (
+            i128::from(unix) - i128::from(SIM_FIXED_START_MONOTONIC_NANOS),
+            unix,
+        ),
+        None => (
+            recorder::realtime_minus_monotonic_nanos(),
+            recorder::realtime_nanos(),
+        ),
+    };
     let run_info = RunInfo {
         backend: backend.name.to_string(),
         command_line: std::env::args().collect::<Vec<_>>().join(" "),
@@ -268,8 +307,17 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         duty_limit,
         dry_run: args.dry_run,
         realtime_minus_monotonic_nanos: offset,
-        start_realtime_nanos: recorder::realtime_nanos(),
+        start_realtime_nanos,
     };
+    let mut calibration = recorder::calibration_metadata(&config, &backend.pwm_kinds);
+    if initial_q_rad.is_some() {
+        calibration.insert(
+            KEY_ZERO_POSE.to_string(),
+            "counts are 0 at q = 0 (hanging straight down); this sim run started at rest at \
+             sim_truth.initial_q_rad, counted from q = 0"
+                .to_string(),
+        );
+    }
     let mut metadata = vec![
         (
             META_RECORDER.to_string(),
@@ -279,10 +327,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             META_ROBOT.to_string(),
             recorder::robot_metadata(&config, &leg_params),
         ),
-        (
-            META_CALIBRATION.to_string(),
-            recorder::calibration_metadata(&config, &backend.pwm_kinds),
-        ),
+        (META_CALIBRATION.to_string(), calibration),
     ];
     if let Some(sim) = &backend.sim {
         metadata.push((META_SIM_TRUTH.to_string(), sim.truth().metadata()));
@@ -301,6 +346,9 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             recorder::leg_transforms(&leg_params, t, q)
         })),
         backpressure: args.sim_fast,
+        // On the virtual clock the chunks close at virtual times: the file's layout is then
+        // the one a real-time run of the same length has, and it repeats.
+        flush_on_log_time: args.sim_fast,
         ..WriterOptions::default()
     };
     let header = FileHeader {

@@ -243,10 +243,11 @@ pub struct VirtualClock {
 }
 
 impl VirtualClock {
-    /// Starts at the real CLOCK_MONOTONIC so log times look like a real run's.
-    pub fn new(seed: u64, jitter_std_nanos: f64) -> VirtualClock {
+    /// Starts at `start_nanos`, or at the real CLOCK_MONOTONIC (so log times look like a real
+    /// run's) when it is `None`.
+    pub fn new(seed: u64, jitter_std_nanos: f64, start_nanos: Option<u64>) -> VirtualClock {
         VirtualClock {
-            now: Arc::new(AtomicU64::new(monotonic_nanos())),
+            now: Arc::new(AtomicU64::new(start_nanos.unwrap_or_else(monotonic_nanos))),
             rng: Prng::new(seed ^ 0xC10C),
             jitter_std_nanos,
         }

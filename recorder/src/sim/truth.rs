@@ -21,6 +21,9 @@ pub struct SimOptions {
     pub encoder_noise_std_counts: f64,
     /// Std of the extra wake-up delay of a virtual-clock tick, ns.
     pub timing_jitter_std_nanos: f64,
+    /// Joint angles the leg starts from, at rest (SpatialLeg convention: q = 0 hangs straight
+    /// down). The encoders count from q = 0, as if the leg had been homed there.
+    pub initial_q_rad: [f64; JOINT_COUNT],
 }
 
 impl Default for SimOptions {
@@ -30,6 +33,7 @@ impl Default for SimOptions {
             ideal: false,
             encoder_noise_std_counts: 0.0,
             timing_jitter_std_nanos: 20_000.0,
+            initial_q_rad: [0.0; JOINT_COUNT],
         }
     }
 }
@@ -87,7 +91,7 @@ impl SimTruth {
             leg,
             actuators,
             options,
-            initial_q_rad: [0.0; JOINT_COUNT],
+            initial_q_rad: options.initial_q_rad,
         }
     }
 
