@@ -2,11 +2,15 @@
 # Installs everything the build and the tests need, from the registries only (apt, PyPI, crates.io).
 # Idempotent: a second run only checks. Used by scripts/test.sh and .ci/run.
 set -euo pipefail
+cd "$(dirname "$0")/.."
 
 need_apt=()
 for pkg in gcc-aarch64-linux-gnu gcc-arm-linux-gnueabihf libc6-dev-arm64-cross libc6-dev-armhf-cross qemu-user; do
     dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
+# Node for the @mcap/core reader (tests/js); the machine's own node 20 when it has one.
+command -v node >/dev/null 2>&1 || need_apt+=(nodejs)
+command -v npm >/dev/null 2>&1 || need_apt+=(npm)
 if [ ${#need_apt[@]} -gt 0 ]; then
     echo "setup: apt-get install ${need_apt[*]}"
     export DEBIAN_FRONTEND=noninteractive
@@ -32,3 +36,11 @@ PY
 for target in aarch64-unknown-linux-gnu armv7-unknown-linux-gnueabihf; do
     rustup target list --installed | grep -qx "$target" || rustup target add "$target"
 done
+
+# npm: the @mcap/core reader of tests/js, exactly as package-lock.json pins it (again only when
+# the lock file changed since the last install).
+if ! cmp -s tests/js/package-lock.json tests/js/node_modules/.installed-lock.json; then
+    echo "setup: npm ci --prefix tests/js"
+    npm ci --prefix tests/js --no-audit --no-fund --loglevel=error
+    cp tests/js/package-lock.json tests/js/node_modules/.installed-lock.json
+fi
