@@ -91,7 +91,7 @@ pub fn assert_converts_with_leg_transforms(mcap: &Path, rrd: &Path, tf_messages:
 
 #[test]
 fn every_complete_sample_log_converts_to_a_verified_rrd_with_the_leg_as_transforms() {
-    let dir = scratch("interop-rerun");
+    let dir = scratch("readers-rerun");
     for name in SAMPLE_LOGS.iter().filter(|n| **n != "truncated") {
         let tf = count(&golden_summary(name), "/tf");
         assert_converts_with_leg_transforms(
@@ -104,7 +104,7 @@ fn every_complete_sample_log_converts_to_a_verified_rrd_with_the_leg_as_transfor
 
 #[test]
 fn the_cut_off_sample_converts_after_analyzer_recover() {
-    let dir = scratch("interop-rerun-recover");
+    let dir = scratch("readers-rerun-recover");
     let fixed = dir.join("recovered.mcap");
     let out = run(
         "analyzer",
@@ -127,7 +127,7 @@ fn the_cut_off_sample_converts_after_analyzer_recover() {
 
 #[test]
 fn the_analyzers_rrd_of_a_sample_log_verifies() {
-    let dir = scratch("interop-analyzer-rrd");
+    let dir = scratch("readers-analyzer-rrd");
     let rrd = dir.join("step.rrd");
     let out = run(
         "analyzer",

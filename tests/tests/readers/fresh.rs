@@ -5,7 +5,7 @@ use crate::{assert_same_summary, count, node_summary, python_summary};
 
 #[test]
 fn a_fresh_recording_reads_the_same_in_python_node_and_rerun() {
-    let dir = scratch("interop-fresh");
+    let dir = scratch("readers-fresh");
     let file = dir.join("run.mcap");
     // Real defaults (clock now, seed 1, 500 Hz), on the virtual clock so the test is quick.
     ok(&run(
