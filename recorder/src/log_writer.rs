@@ -80,7 +80,8 @@ pub struct WriterOptions {
     /// Close chunks every `flush_interval` of log time (the tick before which the interval
     /// ends opens a new chunk) instead of every `flush_interval` of wall-clock time. For runs
     /// on a virtual clock: their chunks then fall where a real-time run's would, and the file
-    /// does not depend on how fast this machine is.
+    /// does not depend on how fast this machine is. These chunk closes are not fdatasync'd
+    /// (the file is synced when it is finished).
     pub flush_on_log_time: bool,
 }
 
@@ -418,7 +419,10 @@ impl WriterThread {
                 .next_flush_log_time_nanos
                 .get_or_insert(t.log_time_nanos + interval_nanos);
             if t.log_time_nanos >= next {
-                self.flush()?;
+                // Chunk closed, no fdatasync: a virtual-clock run has no power cut to survive,
+                // and an hour of virtual time would otherwise cost 14 400 syncs.
+                self.w()?.flush()?;
+                self.report.flushes += 1;
                 // After a gap longer than the interval: one new chunk, not a burst of empty ones.
                 let skipped = (t.log_time_nanos - next) / interval_nanos;
                 self.next_flush_log_time_nanos = Some(next + (skipped + 1) * interval_nanos);
