@@ -15,8 +15,11 @@ if [[ "${1:-}" == "--sample" ]]; then
         echo "demo: no $file; the samples are: $(cd sample_logs && ls -- *.mcap | sed 's/\.mcap$//' | tr '\n' ' ')" >&2
         exit 2
     fi
+    # Analysed as a copy in target/demo/: a saved .rrd lands beside it, not in sample_logs/.
+    mkdir -p target/demo
+    cp "$file" target/demo/
     cargo build --release -q -p analyzer
-    exec "$bin/analyzer" "$file"
+    exec "$bin/analyzer" "target/demo/$(basename "$file")"
 fi
 out="${1:-target/demo/run.mcap}"
 mkdir -p "$(dirname "$out")"

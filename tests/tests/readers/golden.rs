@@ -33,8 +33,13 @@ fn sample_logs_are_the_listed_recordings_with_summaries_and_small() {
     let mut recordings = Vec::new();
     for entry in std::fs::read_dir(sample_logs_dir()).unwrap() {
         let path = entry.unwrap().path();
-        total_bytes += std::fs::metadata(&path).unwrap().len();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        // An .rrd the analyzer saved beside a sample (`analyzer sample_logs/x.mcap` without a
+        // viewer) is not part of the checkout (.gitignore).
+        if name.ends_with(".rrd") {
+            continue;
+        }
+        total_bytes += std::fs::metadata(&path).unwrap().len();
         if let Some(stem) = name.strip_suffix(".mcap") {
             assert!(
                 path.with_extension("summary.json").exists(),
