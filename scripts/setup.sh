@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Installs everything the build and the tests need, from the registries only (apt, PyPI, crates.io).
+# Installs everything the build and the tests need, from the registries only (apt, PyPI, npm, crates.io).
 # Idempotent: a second run only checks. Used by scripts/test.sh and .ci/run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
