@@ -30,15 +30,14 @@ fn the_sim_leg_starts_at_the_given_pose_and_falls_from_it() {
     );
     let log = LogReader::open(&out).unwrap();
     let first = &log.joints[0].1;
-    let counts_per_rad = log
-        .meta_f64(META_CALIBRATION, "joint1.counts_per_rad")
-        .unwrap();
-    for j in 0..3 {
+    for (j, (q, want)) in first.q_rad.iter().zip(q0).enumerate() {
         // Counted from q = 0: the first sample is the start pose to one count.
+        let counts_per_rad = log
+            .meta_f64(META_CALIBRATION, &joint_key(j, JF_COUNTS_PER_RAD))
+            .unwrap();
         assert!(
-            (first.q_rad[j] - q0[j]).abs() <= 1.0 / counts_per_rad,
-            "joint {j}: {} rad at the first tick",
-            first.q_rad[j]
+            (q - want).abs() <= 1.0 / counts_per_rad,
+            "joint {j}: {q} rad at the first tick"
         );
     }
     assert_eq!(
