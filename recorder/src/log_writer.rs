@@ -80,6 +80,12 @@ pub struct WriterOptions {
     pub backpressure: bool,
     /// Each record, once written, is offered to the live view (which drops rather than waits).
     pub live: Option<LiveFeed>,
+    /// Close chunks every `flush_interval` of log time (the tick before which the interval
+    /// ends opens a new chunk) instead of every `flush_interval` of wall-clock time. For runs
+    /// on a virtual clock: their chunks then fall where a real-time run's would, and the file
+    /// does not depend on how fast this machine is. These chunk closes are not fdatasync'd
+    /// (the file is synced when it is finished).
+    pub flush_on_log_time: bool,
 }
 
 impl Default for WriterOptions {
@@ -93,6 +99,7 @@ impl Default for WriterOptions {
             message_indexes: false,
             backpressure: false,
             live: None,
+            flush_on_log_time: false,
         }
     }
 }
@@ -243,6 +250,8 @@ impl LogHandle {
                     transforms,
                     tf_every: options.tf_every_n_ticks,
                     flush_interval: options.flush_interval,
+                    flush_on_log_time: options.flush_on_log_time,
+                    next_flush_log_time_nanos: None,
                     report: WriterReport::default(),
                     buf: Vec::with_capacity(512),
                     joints: LegJoints::default(),
@@ -326,6 +335,9 @@ struct WriterThread {
     transforms: Option<TransformFn>,
     tf_every: u64,
     flush_interval: Duration,
+    flush_on_log_time: bool,
+    /// With `flush_on_log_time`: the log time from which the next tick starts a new chunk.
+    next_flush_log_time_nanos: Option<u64>,
     report: WriterReport,
     buf: Vec<u8>,
     joints: LegJoints,
@@ -363,7 +375,7 @@ impl WriterThread {
                 break;
             }
             let now = Instant::now();
-            if now >= next_flush {
+            if !self.flush_on_log_time && now >= next_flush {
                 self.flush()?;
                 next_flush += self.flush_interval;
                 // After a long stall do not try to catch up with a burst of flushes.
@@ -417,6 +429,21 @@ impl WriterThread {
     }
 
     fn write_tick(&mut self, t: &TickRecord) -> Result<(), LogError> {
+        if self.flush_on_log_time {
+            let interval_nanos = (self.flush_interval.as_nanos() as u64).max(1);
+            let next = *self
+                .next_flush_log_time_nanos
+                .get_or_insert(t.log_time_nanos + interval_nanos);
+            if t.log_time_nanos >= next {
+                // Chunk closed, no fdatasync: a virtual-clock run has no power cut to survive,
+                // and an hour of virtual time would otherwise cost 14 400 syncs.
+                self.w()?.flush()?;
+                self.report.flushes += 1;
+                // After a gap longer than the interval: one new chunk, not a burst of empty ones.
+                let skipped = (t.log_time_nanos - next) / interval_nanos;
+                self.next_flush_log_time_nanos = Some(next + (skipped + 1) * interval_nanos);
+            }
+        }
         // Reuse the message's vectors: no allocation per tick.
         let mut msg = std::mem::take(&mut self.joints);
         fill_joints_message(&mut msg, t);
