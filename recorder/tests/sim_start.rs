@@ -30,11 +30,13 @@ fn the_sim_leg_starts_at_the_given_pose_and_falls_from_it() {
     );
     let log = LogReader::open(&out).unwrap();
     let first = &log.joints[0].1;
-    for (j, (q, want)) in first.q_rad.iter().zip(q0).enumerate() {
-        // Counted from q = 0: the first sample is the start pose to one count.
+    for (j, (&counts, want)) in first.counts.iter().zip(q0).enumerate() {
+        // Counted from q = 0: the first sample is the start pose to one count (exactly, from the
+        // counts; `q_rad` is a float for plots).
         let counts_per_rad = log
             .meta_f64(META_CALIBRATION, &joint_key(j, JF_COUNTS_PER_RAD))
             .unwrap();
+        let q = counts as f64 / counts_per_rad;
         assert!(
             (q - want).abs() <= 1.0 / counts_per_rad,
             "joint {j}: {q} rad at the first tick"
@@ -52,7 +54,7 @@ fn the_sim_leg_starts_at_the_given_pose_and_falls_from_it() {
     // Zero duty from a horizontal thigh: gravity pulls it down by a clear margin within 1 s.
     let last = &log.joints.last().unwrap().1;
     assert!(
-        last.q_rad[1] < q0[1] - 0.3,
+        f64::from(last.q_rad[1]) < q0[1] - 0.3,
         "the thigh did not fall: {} rad",
         last.q_rad[1]
     );
