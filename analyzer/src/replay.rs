@@ -284,6 +284,7 @@ fn initial_state<M: LegModel>(
         }
         jtj.lu()
     };
+    let sum_sq = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
     let mut r0 = residuals(&p);
     let mut jac = jacobian(&p, &r0);
     let mut lu = normal(&jac);
@@ -292,13 +293,22 @@ fn initial_state<M: LegModel>(
             jac[a].iter().zip(&r0).map(|(x, y)| x * y).sum()
         });
         let Some(step) = lu.solve(&-jtr) else { break };
+        let before = p;
         for c in 0..unknowns {
             p[c] += step[c];
         }
         if step.amax() < 1e-9 * p.amax().max(1.0) {
             break;
         }
-        r0 = residuals(&p);
+        let r = residuals(&p);
+        // A joint held by static friction makes the residuals far from linear in the velocity
+        // (tanh over ω_s): a full step can then overshoot into a state the integrator cannot
+        // follow (NaN). Keep the best state found instead of the step that made things worse.
+        if !(sum_sq(&r) <= sum_sq(&r0)) {
+            p = before;
+            break;
+        }
+        r0 = r;
         if iteration == 0 {
             jac = jacobian(&p, &r0);
             lu = normal(&jac);
