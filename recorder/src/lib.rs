@@ -17,6 +17,7 @@ mod log_error;
 mod log_writer;
 mod pid;
 mod profile;
+pub mod profile_sysid;
 mod quadrature;
 mod run_metadata;
 mod safety;

@@ -9,7 +9,7 @@ use crate::JOINT_COUNT;
 /// Errors parsing a profile or a per-joint list.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProfileError {
-    #[error("unknown profile {0:?} (zero|step|sine|chirp|square|csv:FILE)")]
+    #[error("unknown profile {0:?} (zero|step|sine|chirp|square|sysid|csv:FILE)")]
     Unknown(String),
     #[error("`{key}`: expected one number or {JOINT_COUNT} comma-separated numbers, got {value:?}")]
     BadList { key: String, value: String },
@@ -40,6 +40,9 @@ pub enum ProfileKind {
         duration_secs: f64,
     },
     Square,
+    /// Multisine per joint with rests and changing levels, for `analyzer fit`
+    /// (see [`crate::profile_sysid`]).
+    Sysid,
     /// Rows of (time_secs, duty × 3), each held until the next row.
     Csv(CsvProfile),
 }
@@ -98,6 +101,7 @@ impl ProfileKind {
                 duration_secs,
             }),
             "square" => Ok(ProfileKind::Square),
+            "sysid" => Ok(ProfileKind::Sysid),
             other => Err(ProfileError::Unknown(other.into())),
         }
     }
@@ -135,6 +139,7 @@ impl Profile {
                         -a
                     }
                 }
+                ProfileKind::Sysid => crate::profile_sysid::sysid_duty(t_secs, j, a, f),
                 ProfileKind::Csv(csv) => csv.duty_at(t_secs)[j],
             };
         }
@@ -151,6 +156,7 @@ impl Profile {
                 end_frequency_hz, ..
             } => format!("chirp to {end_frequency_hz:?} Hz"),
             ProfileKind::Square => "square".into(),
+            ProfileKind::Sysid => "sysid (multisine with rests)".into(),
             ProfileKind::Csv(c) => format!("csv ({} rows)", c.rows.len()),
         };
         format!(

@@ -35,7 +35,8 @@ pub struct RecordArgs {
     /// Output MCAP file (default: <output_dir>/run-<unix seconds>.mcap).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Duty profile: zero|step|sine|chirp|square|csv:FILE.
+    /// Duty profile: zero|step|sine|chirp|square|sysid|csv:FILE (`sysid`: multisine per joint
+    /// with rests, for `analyzer fit`).
     #[arg(long, default_value = "zero")]
     pub profile: String,
     /// Duty amplitude per joint, fraction of full duty: one value or three comma-separated.
