@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 use crate::commands::analyze::AnalyzeArgs;
+use crate::commands::fit::FitArgs;
 use crate::commands::info::InfoArgs;
 use crate::commands::recover::RecoverArgs;
 use crate::commands::simulate::SimulateArgs;
@@ -44,6 +45,12 @@ pub enum Command {
     Info(InfoArgs),
     /// Rewrite a damaged or truncated recording as a complete file with all that could be read.
     Recover(RecoverArgs),
+    /// Fit each joint's drive and friction parameters (R, bridge drop, Coulomb and viscous
+    /// friction, rotor inertia) to a recording; write them for `--params`.
+    ///
+    /// Reports each estimate with its standard error and lists the parameters the recording
+    /// does not excite enough to identify (they keep their starting values). See docs/sysid.md.
+    Fit(FitArgs),
 }
 
 /// The ids of the flattened Rerun options: if any was given, the user chose the sink.

@@ -11,6 +11,7 @@ mod analysis;
 mod cli;
 mod commands;
 mod error;
+mod fit;
 mod metrics;
 mod model_params;
 mod recording;
@@ -52,6 +53,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Info(args)) => commands::info::run(args, stdout),
         Some(Command::Recover(args)) => commands::recover::run(args),
+        Some(Command::Fit(args)) => commands::fit::run(args, stdout),
         None => {
             if cli.analyze.input.is_none() {
                 let _ = Cli::command().print_help();

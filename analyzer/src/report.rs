@@ -130,14 +130,45 @@ fn metrics_json(a: &Analysis, m: &Metrics) -> serde_json::Value {
     json!({"joints": joints, "link_ends": ends})
 }
 
+/// The nominal model's RMSE beside that of the parameters given (`--params`/`--true-params`),
+/// per joint, with their ratio: how much the fit (or the truth) gained.
+pub fn print_side_by_side(out: &mut impl Write, nominal: &Analysis, a: &Analysis) -> Result<()> {
+    writeln!(out)?;
+    writeln!(
+        out,
+        "{:<20} {:>36} {:>36}",
+        "RMSE (rad)",
+        format!("{} s ahead", a.options.horizon_secs),
+        "open loop"
+    )?;
+    writeln!(
+        out,
+        "{:<20} {:>11} {:>11} {:>12} {:>11} {:>11} {:>12}",
+        "", "nominal", "these", "nominal/these", "nominal", "these", "nominal/these"
+    )?;
+    for (j, name) in a.joint_names.iter().enumerate() {
+        write!(out, "{name:<20}")?;
+        for (n, t) in [
+            (&nominal.horizon, &a.horizon),
+            (&nominal.open_loop, &a.open_loop),
+        ] {
+            let (n, t) = (n.joint_rad[j].rmse, t.joint_rad[j].rmse);
+            write!(out, " {n:>11.3e} {t:>11.3e} {:>13.1}", n / t)?;
+        }
+        writeln!(out)?;
+    }
+    Ok(())
+}
+
 pub fn print_json(
     out: &mut impl Write,
     rec: &Recording,
     a: &Analysis,
     params_source: &str,
     loss: Option<&str>,
+    nominal: Option<&Analysis>,
 ) -> Result<()> {
-    let value = json!({
+    let mut value = json!({
         "file": rec.path.display().to_string(),
         "ticks": a.time_secs.len(),
         "duration_s": a.time_secs.last().copied().unwrap_or(0.0),
@@ -149,6 +180,13 @@ pub fn print_json(
         "k_step": metrics_json(a, &a.horizon),
         "open_loop": metrics_json(a, &a.open_loop),
     });
+    if let Some(n) = nominal {
+        // The same report for the file's nominal model, for the side-by-side comparison.
+        value["nominal"] = json!({
+            "k_step": metrics_json(n, &n.horizon),
+            "open_loop": metrics_json(n, &n.open_loop),
+        });
+    }
     serde_json::to_writer_pretty(&mut *out, &value)?;
     writeln!(out)?;
     Ok(())

@@ -103,13 +103,30 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
             state_fit_secs: args.state_fit,
         },
     )?;
+    // With other parameters than the nominal ones, the nominal model's errors go beside them.
+    let nominal = if args.params.is_some() || args.true_params {
+        let values = rec.metadata.get(META_ROBOT).with_context(|| {
+            format!(
+                "{} has no `{META_ROBOT}` metadata record",
+                rec.path.display()
+            )
+        })?;
+        let params = ModelParams::from_metadata(values, META_ROBOT)
+            .with_context(|| format!("in {}", rec.path.display()))?;
+        Some(analysis::analyse(&rec, &params, a.options)?)
+    } else {
+        None
+    };
     // The analysis holds what is needed from here on; an hour at 1 kHz is ~400 MB of raw columns.
     rec.ticks = Default::default();
 
     if args.json {
-        report::print_json(out, &rec, &a, &source, loss.as_deref())?;
+        report::print_json(out, &rec, &a, &source, loss.as_deref(), nominal.as_ref())?;
     } else {
         report::print_table(out, &rec, &a, &source)?;
+        if let Some(n) = &nominal {
+            report::print_side_by_side(out, n, &a)?;
+        }
     }
     if let Some(path) = &args.export {
         progress.stage("export", &format!("writing {}", path.display()));

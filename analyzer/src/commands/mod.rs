@@ -1,6 +1,7 @@
 //! One file per subcommand.
 
 pub mod analyze;
+pub mod fit;
 pub mod info;
 pub mod recover;
 pub mod simulate;

@@ -1,0 +1,92 @@
+//! The fitted model as a `--params` TOML file: every key of the model (so the file alone says
+//! what was simulated), each fitted value with its standard error in a comment, each
+//! parameter the recording could not identify with the reason and the value it kept.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use recorder::log_format::leg_fields;
+use recorder::sim::actuator_metadata;
+
+use super::solver::Solution;
+use crate::model_params::ModelParams;
+use crate::recording::JOINTS;
+
+/// The TOML text; `header` lines become comments at the top.
+pub fn render(solution: &Solution, header: &[String]) -> String {
+    let flat = flat_keys(&solution.params);
+    // Group `a.b.c = v` under the table `[a.b]`.
+    let mut tables: BTreeMap<String, Vec<(String, String)>> = BTreeMap::new();
+    for (key, value) in &flat {
+        let (table, field) = key.rsplit_once('.').unwrap_or(("", key));
+        tables
+            .entry(table.to_owned())
+            .or_default()
+            .push((field.to_owned(), value.clone()));
+    }
+    let mut out = String::new();
+    for line in header {
+        let _ = writeln!(out, "# {line}");
+    }
+    let not_identified: Vec<String> = solution
+        .estimates
+        .iter()
+        .filter(|e| !e.status.identifiable())
+        .map(|e| e.parameter.key())
+        .collect();
+    if !not_identified.is_empty() {
+        let _ = writeln!(
+            out,
+            "# not identifiable from this recording: {}",
+            not_identified.join(", ")
+        );
+    }
+    for (table, fields) in tables {
+        let _ = writeln!(out, "\n[{table}]");
+        for (field, value) in fields {
+            let key = format!("{table}.{field}");
+            let note = solution
+                .estimates
+                .iter()
+                .find(|e| e.parameter.key() == key)
+                .map(|e| {
+                    if e.status.identifiable() {
+                        format!(
+                            "  # fitted ± {:.3e} ({:.2} %), started from {}",
+                            e.std,
+                            100.0 * e.std / e.value.abs(),
+                            e.start
+                        )
+                    } else {
+                        format!("  # not identifiable: {}", e.status.describe())
+                    }
+                })
+                .unwrap_or_default();
+            let _ = writeln!(out, "{field} = {value}{note}");
+        }
+    }
+    out
+}
+
+/// Every key of the model with its value as TOML (numbers exactly, the decay mode as a string).
+fn flat_keys(params: &ModelParams) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    for (key, value) in leg_fields(&params.leg) {
+        m.insert(key.to_owned(), value.to_string());
+    }
+    for (j, a) in params.actuators.iter().enumerate().take(JOINTS) {
+        actuator_metadata(&mut m, j, a);
+    }
+    // Metadata strings are numbers in Rust's shortest round-trip form (valid TOML floats or
+    // integers), except the decay mode, which TOML needs quoted.
+    m.into_iter()
+        .map(|(k, v)| {
+            let toml = if v.parse::<f64>().is_ok() {
+                v
+            } else {
+                format!("{v:?}")
+            };
+            (k, toml)
+        })
+        .collect()
+}
