@@ -1,0 +1,239 @@
+//! `analyzer fit` on the sim leg, whose true parameters are in the file's `sim_truth` record:
+//! recovered within 5 %, a better model on a second, different recording, honest about what a
+//! recording does not excite, and clear errors on bad input.
+
+use std::path::Path;
+use std::process::Command;
+
+use minibot_tests::{run, scratch};
+
+use crate::{analyze_json, max_over_joints, record};
+
+/// The link masses as the user would weigh them, here the sim plant's own (`sim_truth`), read
+/// with the independent PyPI `mcap` reader and written as a `--params` file. The fit takes the
+/// masses as given: with the drive gain unknown, one torque scale is not observable from duty
+/// and angle (docs/sysid.md), and the masses fix it.
+fn weighed_masses(file: &Path, out: &Path) {
+    let script = r#"
+import sys
+from mcap.reader import make_reader
+with open(sys.argv[1], "rb") as f:
+    truth = next(m.metadata for m in make_reader(f).iter_metadata() if m.name == "sim_truth")
+print("[leg]")
+for key in ("m1_kg", "m2_kg", "m3_kg"):
+    print(f"{key} = {float(truth['leg.' + key])!r}")
+"#;
+    let output = Command::new("python3")
+        .args(["-c", script, file.to_str().unwrap()])
+        .output()
+        .expect("python3 with the PyPI mcap package (scripts/setup.sh)");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    std::fs::write(out, &output.stdout).unwrap();
+}
+
+/// Runs `analyzer fit FILE --out OUT --json extra…` and returns the JSON and the exit code.
+fn fit_json(file: &Path, out: &Path, extra: &[&str]) -> (serde_json::Value, Option<i32>) {
+    let mut args = vec![
+        "fit",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let output = run("analyzer", &args);
+    let value = serde_json::from_slice(&output.stdout).unwrap_or_else(|e| {
+        panic!(
+            "analyzer fit printed no JSON ({e}); status {}, stderr: {}",
+            output.status,
+            String::from_utf8_lossy(&output.stderr)
+        )
+    });
+    (value, output.status.code())
+}
+
+fn parameters(fit: &serde_json::Value) -> &Vec<serde_json::Value> {
+    fit["parameters"].as_array().unwrap()
+}
+
+fn find<'a>(fit: &'a serde_json::Value, key: &str) -> &'a serde_json::Value {
+    parameters(fit)
+        .iter()
+        .find(|p| p["key"] == key)
+        .unwrap_or_else(|| panic!("no parameter {key} in {fit}"))
+}
+
+#[test]
+fn fit_recovers_the_plant_within_5_percent_and_predicts_another_recording_3x_better() {
+    let dir = scratch("fit_recovers");
+    let fit_file = dir.join("sysid.mcap");
+    let score_file = dir.join("chirp.mcap");
+    // Same plant (seed 1), different commands: the fit never sees the scored recording.
+    record(
+        &fit_file,
+        20.0,
+        &["--profile", "sysid", "--amplitude", "0.5", "--seed", "1"],
+    );
+    record(
+        &score_file,
+        20.0,
+        &["--profile", "chirp", "--amplitude", "0.3", "--seed", "1"],
+    );
+    let masses = dir.join("masses.toml");
+    weighed_masses(&fit_file, &masses);
+    let params = dir.join("params.toml");
+    let (fit, code) = fit_json(&fit_file, &params, &["--params", masses.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{fit}");
+
+    let identified: Vec<&serde_json::Value> = parameters(&fit)
+        .iter()
+        .filter(|p| p["identifiable"] == true)
+        .collect();
+    for p in &identified {
+        let error = p["error_pct"].as_f64().unwrap();
+        assert!(
+            error.abs() < 5.0,
+            "{} is {error} % off the truth: {p}",
+            p["key"]
+        );
+    }
+    // Teeth: the fit identifies something, and at least the rotor inertia of every joint (the
+    // sim draws it 15–30 % off nominal, so the nominal value would fail the 5 % check).
+    assert!(
+        identified.len() >= 4,
+        "only {} identified: {fit}",
+        identified.len()
+    );
+    for j in 0..3 {
+        let key = format!("joint{j}.motor.rotor_inertia_kg_m2");
+        assert_eq!(find(&fit, &key)["identifiable"], true, "{key}: {fit}");
+    }
+    // Whatever is listed as not identifiable is named in the JSON and in the file.
+    let text = std::fs::read_to_string(&params).unwrap();
+    for key in fit["not_identifiable"].as_array().unwrap() {
+        assert!(text.contains(key.as_str().unwrap()), "{key} not in {text}");
+    }
+
+    // The second recording: the fitted model predicts it at least 3× better than the nominal.
+    let (report, code, stderr) = analyze_json(
+        &score_file,
+        &["--params", params.to_str().unwrap(), "--no-rerun"],
+    );
+    assert_eq!(code, Some(0), "{stderr}");
+    let fitted = max_over_joints(&report["k_step"], "rmse_rad");
+    let nominal = max_over_joints(&report["nominal"]["k_step"], "rmse_rad");
+    assert!(fitted.is_finite() && fitted > 0.0, "{report}");
+    assert!(
+        nominal >= 3.0 * fitted,
+        "k-step RMSE nominal {nominal:e} rad vs fitted {fitted:e} rad: ratio {}",
+        nominal / fitted
+    );
+    eprintln!(
+        "fit: k-step RMSE on the second recording nominal {nominal:.3e} rad, fitted {fitted:.3e} rad, ratio {:.1}",
+        nominal / fitted
+    );
+}
+
+#[test]
+fn a_recording_with_no_command_identifies_nothing_and_invents_no_drive() {
+    let dir = scratch("fit_zero");
+    let file = dir.join("zero.mcap");
+    record(&file, 2.0, &["--profile", "zero"]);
+    let params = dir.join("params.toml");
+    let (fit, code) = fit_json(&file, &params, &[]);
+    assert_eq!(code, Some(0), "{fit}");
+    assert_eq!(
+        fit["not_identifiable"].as_array().unwrap().len(),
+        15,
+        "{fit}"
+    );
+    for p in parameters(&fit) {
+        assert_eq!(p["identifiable"], false, "{p}");
+        // The drives were never commanded: nothing at all is known about them. (Gravity still
+        // swings the hip-roll joint a little, so its friction and inertia are weakly excited and
+        // listed as too uncertain instead.)
+        let key = p["key"].as_str().unwrap();
+        if key.ends_with("resistance_ohm") || key.ends_with("drop_offset_v") {
+            assert_eq!(p["value"], p["start"], "a value was invented: {p}");
+            assert!(p["status"].as_str().unwrap().contains("not excited"), "{p}");
+        }
+    }
+    // The file it wrote is a valid `--params` file.
+    let (report, code, stderr) =
+        analyze_json(&file, &["--params", params.to_str().unwrap(), "--no-rerun"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    assert!(max_over_joints(&report["k_step"], "rmse_rad").is_finite());
+}
+
+#[test]
+fn a_single_joint_recording_reports_the_other_drives_as_not_identifiable() {
+    let dir = scratch("fit_single_joint");
+    let file = dir.join("hip_roll.mcap");
+    record(
+        &file,
+        10.0,
+        &["--profile", "sysid", "--amplitude", "0.5,0,0"],
+    );
+    let params = dir.join("params.toml");
+    let (fit, code) = fit_json(&file, &params, &[]);
+    assert_eq!(code, Some(0), "{fit}");
+    // Joints 1 and 2 were never driven: nothing about their drives can be known.
+    for j in 1..3 {
+        for field in ["motor.resistance_ohm", "driver.drop_offset_v"] {
+            let p = find(&fit, &format!("joint{j}.{field}"));
+            assert_eq!(p["identifiable"], false, "{p}");
+            assert_eq!(p["value"], p["start"], "a value was invented: {p}");
+        }
+    }
+    // The driven joint's drive was estimated (with whatever error bar 10 s allow).
+    assert!(
+        find(&fit, "joint0.motor.resistance_ohm")["std"].is_number(),
+        "{fit}"
+    );
+}
+
+#[test]
+fn fit_of_a_missing_or_damaged_file_is_a_clear_error() {
+    let dir = scratch("fit_bad_input");
+    let out = dir.join("params.toml");
+    let missing = dir.join("nothing.mcap");
+    let o = run(
+        "analyzer",
+        &[
+            "fit",
+            missing.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("nothing.mcap"), "{stderr}");
+
+    let garbage = dir.join("garbage.mcap");
+    std::fs::write(&garbage, b"definitely not a recording").unwrap();
+    let o = run(
+        "analyzer",
+        &[
+            "fit",
+            garbage.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("garbage.mcap") && stderr.contains("not an MCAP file"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "no parameter file from a failed fit");
+
+    // No --out: a usage error.
+    let o = run("analyzer", &["fit", garbage.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}
