@@ -87,3 +87,24 @@ fn pid_pushes_towards_the_target_and_limits_windup() {
     let out = pid.update(&[0.0, 0.0, 0.0], 0.002);
     assert!((out[0] - (2.0 + 0.3)).abs() < 1e-9, "{out:?}");
 }
+
+#[test]
+fn sysid_parses_keeps_each_joint_within_its_amplitude_and_rests() {
+    let kind = ProfileKind::parse("sysid", 0.5, [5.0; 3], 20.0).unwrap();
+    assert_eq!(kind, ProfileKind::Sysid);
+    let p = profile(kind);
+    let mut moved = [false; 3];
+    for k in 0..20_000 {
+        let t = k as f64 * 1e-3;
+        let d = p.duty_at(t);
+        for j in 0..3 {
+            assert!(d[j].abs() <= p.amplitude[j] + 1e-12, "t {t}: {d:?}");
+            moved[j] |= d[j].abs() > 0.5 * p.amplitude[j];
+        }
+        // The last second of every five is a rest.
+        if t % 5.0 >= 4.0 {
+            assert_eq!(d, [0.0; 3], "t {t}");
+        }
+    }
+    assert_eq!(moved, [true; 3]);
+}
