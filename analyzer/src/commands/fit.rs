@@ -92,6 +92,14 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
         ..FitOptions::default()
     };
     options.solver.identifiable_rel_std = args.max_rel_std;
+    if args.params.is_none() {
+        // One torque scale is not observable from duty and angle; the masses fix it (docs/sysid.md).
+        eprintln!(
+            "note: the link masses are the file's nominal ones; their error goes into every fitted \
+             value as a common scale error that the ± figures do not include (give the weighed \
+             masses with --params, e.g. `[leg] m2_kg = 0.37`)"
+        );
+    }
     let solution = fit::fit(&rec, &start, &options)?;
 
     let header = vec![
