@@ -7,7 +7,7 @@ use std::process::Command;
 
 use minibot_tests::{run, scratch};
 
-use crate::{analyze_json, max_over_joints, record};
+use crate::{analyze_json, max_over_joints, record, record_with};
 
 /// The link masses as the user would weigh them, here the sim plant's own (`sim_truth`), read
 /// with the independent PyPI `mcap` reader and written as a `--params` file. The fit takes the
@@ -232,6 +232,25 @@ fn fit_of_a_missing_or_damaged_file_is_a_clear_error() {
         "{stderr}"
     );
     assert!(!out.exists(), "no parameter file from a failed fit");
+
+    // A recording cut off by a crash: fitted on what was read, exit code 3, the loss named.
+    let whole = dir.join("whole.mcap");
+    // In real time, so chunks are flushed as on the robot and a cut leaves whole chunks.
+    record_with(&whole, 2.0, &["--profile", "sysid", "--amplitude", "0.5"]);
+    let bytes = std::fs::read(&whole).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let o = run(
+        "analyzer",
+        &["fit", cut.to_str().unwrap(), "--out", out.to_str().unwrap()],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("cut.mcap") && stderr.contains("cut off"),
+        "{stderr}"
+    );
+    assert!(out.exists(), "the good part is fitted and written");
 
     // No --out: a usage error.
     let o = run("analyzer", &["fit", garbage.to_str().unwrap()]);
