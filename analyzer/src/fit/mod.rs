@@ -2,13 +2,15 @@
 //!
 //! - [`parameter`]: what is fitted and why those (the identifiability argument).
 //! - [`objective`]: the k-step-ahead simulation error that is minimised.
-//! - [`solver`]: Levenberg-Marquardt, standard errors, and the parameters left out as not
-//!   identifiable from this recording.
+//! - [`solver`]: Levenberg-Marquardt, and the parameters left out as not identifiable from this
+//!   recording.
+//! - [`covariance`]: the standard errors.
 //! - [`params_file`]: the fitted model written in the `--params` key space.
 //! - [`summary`]: the estimates for people and for machines.
 //!
 //! See `docs/sysid.md`.
 
+pub mod covariance;
 pub mod objective;
 pub mod parameter;
 pub mod params_file;

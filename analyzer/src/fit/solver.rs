@@ -22,13 +22,11 @@
 //! Unexcited and collinear parameters keep their nominal (or given) value: nothing is invented
 //! for them.
 //!
-//! The standard errors are the cluster-robust ("sandwich") covariance with one cluster per
-//! prediction window, `A⁻¹·(Σ_w g_w·g_wᵀ)·A⁻¹·W/(W − P)` with `A = JᵀJ` and `g_w = J_wᵀ·r_w`:
-//! errors within a window are strongly correlated (one wrong initial velocity spoils all of
-//! them), so the textbook `σ²·A⁻¹` would be too optimistic; the larger of the two is reported.
+//! Standard errors: [`super::covariance`].
 
 use dynamics::nalgebra::{DMatrix, DVector};
 
+use super::covariance::{normal_matrix, standard_errors};
 use super::objective::Objective;
 use super::parameter::Parameter;
 use crate::model_params::ModelParams;
@@ -165,13 +163,6 @@ impl Problem<'_> {
             })
             .collect()
     }
-}
-
-fn normal_matrix(jac: &[Vec<f64>]) -> DMatrix<f64> {
-    let p = jac.len();
-    DMatrix::from_fn(p, p, |a, b| {
-        jac[a].iter().zip(&jac[b]).map(|(x, y)| x * y).sum()
-    })
 }
 
 /// Runs the fit from `start`, estimating `parameters`.
@@ -367,41 +358,4 @@ fn levenberg_marquardt(
         break;
     }
     (u, iterations)
-}
-
-/// Standard errors in the solver's units (see the module doc).
-fn standard_errors(
-    jac: &[Vec<f64>],
-    r: &[f64],
-    sum_sq: f64,
-    windows: &[std::ops::Range<usize>],
-) -> Vec<f64> {
-    let p = jac.len();
-    let a = normal_matrix(jac);
-    let Some(a_inv) = a.clone().try_inverse() else {
-        return vec![f64::INFINITY; p];
-    };
-    let mut b = DMatrix::<f64>::zeros(p, p);
-    for w in windows {
-        let g = DVector::from_fn(p, |k, _| {
-            jac[k][w.clone()]
-                .iter()
-                .zip(&r[w.clone()])
-                .map(|(x, y)| x * y)
-                .sum::<f64>()
-        });
-        b += &g * g.transpose();
-    }
-    let clusters = windows.len() as f64;
-    let correction = if clusters > p as f64 {
-        clusters / (clusters - p as f64)
-    } else {
-        f64::INFINITY
-    };
-    let sandwich = &a_inv * b * &a_inv * correction;
-    let dof = (r.len() as f64 - p as f64).max(1.0);
-    let classic = &a_inv * (sum_sq / dof);
-    (0..p)
-        .map(|k| sandwich[(k, k)].max(classic[(k, k)]).max(0.0).sqrt())
-        .collect()
 }
