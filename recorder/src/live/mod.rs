@@ -98,7 +98,10 @@ pub struct LiveView {
 impl LiveView {
     /// Starts the servers/streams `options` asks for and the live thread.
     pub fn start(options: &LiveOptions) -> Result<LiveView, LiveError> {
+        // Mutated only by the sinks this build has features for.
+        #[allow(unused_mut)]
         let mut sinks: Vec<Box<dyn LiveSink>> = Vec::new();
+        #[allow(unused_mut)]
         let mut foxglove_addr = None;
         if let Some(addr) = options.foxglove_bind {
             #[cfg(feature = "live")]
