@@ -53,9 +53,9 @@ record step 3 --profile step --amplitude 0.3 --step-time 0.5
 # The paper's zero-torque drop (Table IV: q0 = (0, -pi, 0), planar) in the spatial convention:
 # q0 = (0, pi/2, 0), every link horizontal, released at rest with zero duty (see sample_logs/README.md).
 record zero_torque_drop 5 --profile zero --sim-initial-q 0,1.5707963267948966,0
-# System identification: chirp 0.2 -> 5 Hz on every joint.
-SYSID_PROFILE=(--profile chirp --amplitude 0.5 --frequency 0.2 --chirp-to 5) # becomes --profile sysid
-record sysid 10 "${SYSID_PROFILE[@]}"
+# System identification: the recorder's sysid excitation (multisine per joint with rests), 20 s
+# (four 5 s cycles at four levels), amplitude 0.5: what `analyzer fit` is tested on.
+record sysid 20 --profile sysid --amplitude 0.5
 
 # A crash mid-write: a real recording cut in the middle of the chunk that holds its middle byte
 # (chunk offsets from the Python reader's chunk index, not from our code).
