@@ -23,12 +23,22 @@ pub fn record(out: &Path, secs: f64, extra: &[&str]) {
 }
 
 /// Records in real time: chunks are then flushed at the recorder's wall-clock flush interval,
-/// as on the robot.
+/// as on the robot. Real-time runs get a 0.5 s watchdog (not the 0.1 s default, which is for a
+/// Pi with nothing else to do): a loaded 2-core CI machine stalls a thread for 100 ms at times,
+/// and a watchdog trip would fail the test without saying anything about what it tests.
 pub fn record_with(out: &Path, secs: f64, extra: &[&str]) {
     let secs = secs.to_string();
+    let config = recorder::Config {
+        watchdog_timeout_secs: 0.5,
+        ..recorder::Config::default()
+    };
+    let config_path = out.with_extension("config.toml");
+    std::fs::write(&config_path, config.to_toml_string()).unwrap();
     let mut args = vec![
         "--out",
         out.to_str().unwrap(),
+        "--config",
+        config_path.to_str().unwrap(),
         "--backend",
         "sim",
         "--quiet",
