@@ -21,6 +21,14 @@ pub enum ReadError {
         source: mcap::McapError,
     },
 
+    #[error("{}: record #{record} at byte {offset} is not valid MCAP: {why}", path.display())]
+    BadRecord {
+        path: PathBuf,
+        record: u64,
+        offset: u64,
+        why: String,
+    },
+
     #[error("{} has no channel `{topic}`; expected one with schema {expected} (channels found: {found})", path.display())]
     MissingChannel {
         path: PathBuf,

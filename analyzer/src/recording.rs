@@ -127,7 +127,9 @@ impl Recording {
         let scan = scan_records(path, bytes, &mut |r| visitor.record(r))?;
         rec.has_footer = scan.has_footer;
         rec.loss.truncated_at_byte = scan.truncated_at_byte;
-        rec.loss.damaged_chunks = scan.damaged_chunks;
+        // The collector's own findings (conflicting records) come after the scan's.
+        let conflicts = std::mem::replace(&mut rec.loss.damaged_chunks, scan.damaged_chunks);
+        rec.loss.damaged_chunks.extend(conflicts);
         Ok(rec)
     }
 
@@ -228,11 +230,19 @@ pub fn scan_records(
         let body = &rest[9..9 + len as usize];
         let record = match parse_record(op, body) {
             Ok(r) => r,
-            Err(source) if index == 0 => {
+            Err(RecordFault::Mcap(source)) if index == 0 => {
                 return Err(ReadError::Mcap {
                     path: path.to_owned(),
                     record: index,
                     source,
+                });
+            }
+            Err(RecordFault::Length(why)) if index == 0 => {
+                return Err(ReadError::BadRecord {
+                    path: path.to_owned(),
+                    record: index,
+                    offset: offset as u64,
+                    why,
                 });
             }
             Err(e) => {
@@ -263,45 +273,142 @@ pub fn scan_records(
         offset += 9 + len as usize;
         index += 1;
     }
+    // A file that stops cleanly between records but has no footer was cut off there too (kill -9
+    // or a power cut right after a flush): what the writer held after it is lost.
+    if !scan.has_footer && scan.truncated_at_byte.is_none() {
+        scan.truncated_at_byte = Some(offset as u64);
+    }
     Ok(scan)
 }
 
-/// `mcap::parse_record`, with the lengths inside an attachment checked first: the mcap crate slices
-/// an attachment's body by its declared lengths and would panic on a short one.
-fn parse_record(op: u8, body: &[u8]) -> mcap::McapResult<Record<'_>> {
-    const ATTACHMENT: u8 = 0x09;
-    if op == ATTACHMENT && !attachment_lengths_fit(body) {
-        return Err(mcap::McapError::BadAttachmentLength {
-            header: body.len() as u64,
-            available: body.len() as u64,
-        });
-    }
-    mcap::parse_record(op, body)
+/// Why one record did not parse.
+#[derive(Debug)]
+pub enum RecordFault {
+    /// A length field inside the record runs past its end (checked before the mcap parser runs).
+    Length(String),
+    Mcap(mcap::McapError),
 }
 
-/// log_time u64, create_time u64, name (u32 len + bytes), media_type (u32 len + bytes),
-/// data (u64 len + bytes), crc u32: do the declared lengths fit in `body`?
-fn attachment_lengths_fit(body: &[u8]) -> bool {
-    let mut at = 16usize;
-    for _ in 0..2 {
-        let Some(len) = body
-            .get(at..at + 4)
-            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize)
-        else {
-            return false;
-        };
-        at = match at.checked_add(4 + len) {
-            Some(next) if next <= body.len() => next,
-            _ => return false,
+impl std::fmt::Display for RecordFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RecordFault::Length(why) => f.write_str(why),
+            RecordFault::Mcap(e) => {
+                // McapError::Parse says only "Record parse failed": add what binrw said.
+                write!(f, "{e}")?;
+                match std::error::Error::source(e) {
+                    Some(inner) => write!(f, " ({inner})"),
+                    None => Ok(()),
+                }
+            }
+        }
+    }
+}
+
+/// `mcap::parse_record`, with every length field inside the record checked first: the mcap crate
+/// allocates a string by its declared length (a 4 GiB `reserve` for a bad one, found by the
+/// fuzzer) and slices an attachment's body by its declared lengths (a panic on a short one).
+fn parse_record(op: u8, body: &[u8]) -> Result<Record<'_>, RecordFault> {
+    check_lengths(op, body).map_err(RecordFault::Length)?;
+    mcap::parse_record(op, body).map_err(RecordFault::Mcap)
+}
+
+/// A record field, as far as its length goes.
+#[derive(Clone, Copy)]
+enum Field {
+    Fixed(usize),
+    /// u32 length + UTF-8 bytes.
+    Str,
+    /// u32 length in bytes, then (Str, Str) pairs.
+    StrMap,
+    /// u32 length + bytes (a map of integers: the parser does not allocate by it).
+    Bytes32,
+    /// u64 length + bytes.
+    Bytes64,
+}
+
+/// The fields of each record type up to its last length-prefixed one that the mcap parser
+/// allocates or slices by (MCAP spec, "Records"; schema, chunk and message bodies it checks itself).
+fn layout(op: u8) -> &'static [Field] {
+    use Field::*;
+    match op {
+        0x01 => &[Str, Str],                               // header: profile, library
+        0x03 => &[Fixed(2), Str, Str],                     // schema: id, name, encoding
+        0x04 => &[Fixed(4), Str, Str, StrMap], // channel: ids, topic, encoding, metadata
+        0x06 => &[Fixed(28), Str],             // chunk: times, size, crc, compression
+        0x08 => &[Fixed(32), Bytes32, Fixed(8), Str], // chunk index
+        0x09 => &[Fixed(16), Str, Str, Bytes64, Fixed(4)], // attachment: …, data, crc
+        0x0A => &[Fixed(40), Str, Str],        // attachment index
+        0x0C => &[Str, StrMap],                // metadata: name, map
+        0x0D => &[Fixed(16), Str],             // metadata index
+        _ => &[],
+    }
+}
+
+/// Checks that every length-prefixed field of a record fits in what is left of it.
+fn check_lengths(op: u8, body: &[u8]) -> Result<(), String> {
+    let mut at = 0usize;
+    for field in layout(op) {
+        at = match *field {
+            Field::Fixed(n) => fits(body, at, n as u64, "fixed fields")?,
+            Field::Str => string_end(body, at, body.len())?,
+            Field::Bytes32 => fits(body, at + 4, read_u32(body, at)?.into(), "a map")?,
+            Field::Bytes64 => fits(body, at + 8, read_u64(body, at)?, "a data field")?,
+            Field::StrMap => {
+                let end = fits(body, at + 4, read_u32(body, at)?.into(), "a string map")?;
+                let mut inner = at + 4;
+                while inner < end {
+                    inner = string_end(body, inner, end)?;
+                }
+                end
+            }
         };
     }
-    let Some(len) = body
-        .get(at..at + 8)
+    Ok(())
+}
+
+/// The end of the string at `at`, which must lie within `limit`.
+fn string_end(body: &[u8], at: usize, limit: usize) -> Result<usize, String> {
+    let end = fits(
+        &body[..limit.min(body.len())],
+        at + 4,
+        read_u32(body, at)?.into(),
+        "a string",
+    )?;
+    Ok(end)
+}
+
+/// `at + len` when `len` bytes from `at` fit in `body`.
+fn fits(body: &[u8], at: usize, len: u64, what: &str) -> Result<usize, String> {
+    let left = body.len().saturating_sub(at) as u64;
+    if at > body.len() || len > left {
+        return Err(format!(
+            "{what} at byte {at} of the record declares {len} bytes; the record has {left} left"
+        ));
+    }
+    Ok(at + len as usize)
+}
+
+fn read_u32(body: &[u8], at: usize) -> Result<u32, String> {
+    body.get(at..at + 4)
+        .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")))
+        .ok_or_else(|| {
+            format!(
+                "the record ends at byte {} inside a length field",
+                body.len()
+            )
+        })
+}
+
+fn read_u64(body: &[u8], at: usize) -> Result<u64, String> {
+    body.get(at..at + 8)
         .map(|b| u64::from_le_bytes(b.try_into().expect("8 bytes")))
-    else {
-        return false;
-    };
-    (body.len() - at - 8) as u64 >= len.saturating_add(4)
+        .ok_or_else(|| {
+            format!(
+                "the record ends at byte {} inside a length field",
+                body.len()
+            )
+        })
 }
 
 /// Visits the records of an opened chunk. The outer `Result` is the visitor's; the inner one says
@@ -401,11 +508,31 @@ impl Collector<'_> {
     fn record(&mut self, record: Record<'_>) -> Result<(), ReadError> {
         match record {
             Record::Schema { header, .. } => {
-                self.schemas
-                    .insert(header.id, (header.name, header.encoding));
+                let schema = (header.name, header.encoding);
+                match self.schemas.get(&header.id) {
+                    // Repeated in the summary: the same record again.
+                    Some(first) if *first == schema => {}
+                    Some(first) => self.rec.loss.damaged_chunks.push(format!(
+                        "schema record id {} ({} {}) conflicts with the earlier schema {} ({} {}); ignored, the first one is used",
+                        header.id, schema.0, schema.1, header.id, first.0, first.1
+                    )),
+                    None => {
+                        self.schemas.insert(header.id, schema);
+                    }
+                }
             }
             Record::Channel(ch) => {
-                if self.rec.channels.iter().any(|c| c.id == ch.id) {
+                if let Some(first) = self.rec.channels.iter().find(|c| c.id == ch.id) {
+                    let schema_name = self.schemas.get(&ch.schema_id).map(|s| s.0.as_str());
+                    if first.topic != ch.topic
+                        || first.message_encoding != ch.message_encoding
+                        || schema_name.unwrap_or_default() != first.schema_name
+                    {
+                        self.rec.loss.damaged_chunks.push(format!(
+                            "channel record id {} (`{}`) conflicts with the earlier channel {} (`{}`); ignored, its messages are read as the first one's",
+                            ch.id, ch.topic, first.id, first.topic
+                        ));
+                    }
                     return Ok(());
                 }
                 let (schema_name, schema_encoding) =
@@ -760,5 +887,85 @@ mod tests {
             err.contains("test.mcap") && err.contains("/leg/joints"),
             "{err}"
         );
+    }
+
+    /// Byte offset of the first top-level record with opcode `op`.
+    fn find_record(bytes: &[u8], op: u8) -> usize {
+        let mut at = 8;
+        loop {
+            let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+            if bytes[at] == op {
+                return at;
+            }
+            at += 9 + len;
+        }
+    }
+
+    #[test]
+    fn a_huge_string_length_inside_a_record_is_damage_not_an_allocation() {
+        // Fuzzer finding (read_recording, oom-7c50f10c): a metadata record whose name declares
+        // ~2.6 GB made the mcap parser reserve that much before noticing the record is short.
+        let mut bytes = synthetic(50, 4096);
+        let at = find_record(&bytes, 0x0C);
+        bytes[at + 9..at + 13].copy_from_slice(&0x9AD4_0000u32.to_le_bytes());
+        let rec = read(&bytes).unwrap();
+        assert!(!rec.metadata.contains_key(META_CALIBRATION));
+        assert_eq!(rec.ticks.len(), 50, "the rest is kept");
+        let why = rec.loss.damaged_chunks.join("; ");
+        assert!(
+            why.contains("opcode 0x0c") && why.contains("a string") && why.contains("2597584896"),
+            "{why}"
+        );
+        // The same inside the string map, and in the header (record #0: an error naming it).
+        assert!(check_lengths(0x0C, &[0, 0, 0, 0, 12, 0, 0, 0, 0xFF, 0xFF, 0xFF, 0x7F]).is_err());
+        let mut bytes = synthetic(5, 4096);
+        bytes[17..21].copy_from_slice(&u32::MAX.to_le_bytes());
+        let err = read(&bytes).unwrap_err().to_string();
+        assert!(
+            err.contains("test.mcap") && err.contains("record #0") && err.contains("4294967295"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn a_file_that_ends_between_records_without_a_footer_is_cut_off() {
+        // kill -9 right after a flush: the file ends on a record boundary, no footer.
+        let bytes = synthetic(500, 4096);
+        let data_end = find_record(&bytes, 0x0F);
+        let rec = read(&bytes[..data_end]).unwrap();
+        assert!(!rec.has_footer);
+        assert_eq!(rec.loss.truncated_at_byte, Some(data_end as u64));
+        assert!(!rec.loss.is_empty());
+        assert_eq!(rec.ticks.len(), 500);
+    }
+
+    #[test]
+    fn a_conflicting_duplicate_channel_id_is_reported() {
+        // A second channel record with the joints channel's id but another topic, written into
+        // the summary position: the first definition is kept and the conflict reported.
+        let bytes = synthetic(20, 4096);
+        let at = find_record(&bytes, 0x04);
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        let mut channel = bytes[at..at + 9 + len].to_vec();
+        // Body: id u16, schema id u16, topic (u32 len + bytes): same length, other name.
+        let topic = 9 + 4 + 4;
+        channel[topic..topic + TOPIC_JOINTS.len()].copy_from_slice(b"/leg/jointz");
+        let data_end = find_record(&bytes, 0x0F);
+        let mut damaged = bytes[..data_end].to_vec();
+        damaged.extend_from_slice(&channel);
+        damaged.extend_from_slice(&bytes[data_end..]);
+        let rec = read(&damaged).unwrap();
+        assert_eq!(rec.channels.len(), 1);
+        assert_eq!(rec.ticks.len(), 20);
+        let why = rec.loss.damaged_chunks.join("; ");
+        assert!(
+            why.contains("/leg/jointz") && why.contains("conflicts"),
+            "{why}"
+        );
+        // The same record repeated unchanged (as MCAP summaries do) is no damage.
+        let mut repeated = bytes[..data_end].to_vec();
+        repeated.extend_from_slice(&bytes[at..at + 9 + len]);
+        repeated.extend_from_slice(&bytes[data_end..]);
+        assert!(read(&repeated).unwrap().loss.damaged_chunks.is_empty());
     }
 }

@@ -21,10 +21,17 @@ pub fn describe_loss(rec: &Recording) -> Option<String> {
     };
     let mut parts = Vec::new();
     if let Some(at) = rec.loss.truncated_at_byte {
-        parts.push(format!(
-            "the file is cut off at byte {at} of {} (a crash or power cut?)",
-            rec.file_bytes
-        ));
+        parts.push(if at >= rec.file_bytes {
+            format!(
+                "the file ends at byte {at} without a footer (a crash, kill -9 or power cut?); \
+                 what the recorder had not yet flushed is lost"
+            )
+        } else {
+            format!(
+                "the file is cut off at byte {at} of {} (a crash or power cut?)",
+                rec.file_bytes
+            )
+        });
     }
     if !rec.loss.damaged_chunks.is_empty() {
         parts.push(format!(

@@ -83,11 +83,18 @@ pub fn run(args: &InfoArgs, out: &mut impl Write) -> Result<Outcome> {
     }
     writeln!(out, "data loss:")?;
     if let Some(at) = rec.loss.truncated_at_byte {
-        writeln!(
-            out,
-            "  cut off at byte {at} of {}: the rest of the file is unreadable",
-            rec.file_bytes
-        )?;
+        if at >= rec.file_bytes {
+            writeln!(
+                out,
+                "  ends at byte {at} without a footer: what was not flushed before the end is lost"
+            )?;
+        } else {
+            writeln!(
+                out,
+                "  cut off at byte {at} of {}: the rest of the file is unreadable",
+                rec.file_bytes
+            )?;
+        }
     }
     for d in &rec.loss.damaged_chunks {
         writeln!(out, "  skipped {d}")?;
