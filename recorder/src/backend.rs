@@ -26,6 +26,8 @@ pub struct SimSetup {
     pub virtual_clock: bool,
     /// Test hook: one line per pin write.
     pub pin_log: Option<File>,
+    /// Test hook: the encoder read blocks forever this long after the first read.
+    pub stall_after_nanos: Option<u64>,
 }
 
 /// An opened backend.
@@ -98,7 +100,7 @@ pub fn open_backend(
     let mut pins = BridgeOutputs::new(leg.pins(sim.pin_log), &config.joints);
     // Same start as the Pi: every output written low before the loop starts.
     pins.all_off()?;
-    let (clock, encoders): (Box<dyn Clock + Send>, _) = if sim.virtual_clock {
+    let (clock, mut encoders): (Box<dyn Clock + Send>, _) = if sim.virtual_clock {
         let jitter = if sim.options.ideal {
             0.0
         } else {
@@ -113,6 +115,9 @@ pub fn open_backend(
             leg.encoders(Box::new(monotonic_nanos)),
         )
     };
+    if let Some(after) = sim.stall_after_nanos {
+        encoders.stall_after(after);
+    }
     Ok(Backend {
         name: "sim",
         motors: Box::new(pins),

@@ -41,19 +41,26 @@ impl Watchdog {
         let tripped = Arc::new(AtomicBool::new(false));
         let (q, t) = (quit.clone(), tripped.clone());
         let timeout_nanos = timeout.as_nanos() as u64;
-        let poll = (timeout / 4).max(Duration::from_millis(1));
+        // Sleeps until the moment the timeout would expire (at most `poll`, to see `quit`), so
+        // the motors go off at the timeout plus the OS's wake-up latency, not up to a poll later.
+        let poll_nanos = (timeout_nanos / 4).max(1_000_000);
         let join = std::thread::Builder::new()
             .name("watchdog".into())
             .spawn(move || {
                 while !q.load(Ordering::Acquire) {
-                    std::thread::sleep(poll);
                     let last = heartbeat.last();
-                    if last != 0 && monotonic_nanos().saturating_sub(last) > timeout_nanos {
+                    let now = monotonic_nanos();
+                    let wait_nanos = if last == 0 {
+                        poll_nanos
+                    } else if now.saturating_sub(last) >= timeout_nanos {
                         let _ = motors.stop();
                         t.store(true, Ordering::Release);
                         stop.request(StopReason::Watchdog);
                         return;
-                    }
+                    } else {
+                        (last + timeout_nanos - now).min(poll_nanos)
+                    };
+                    std::thread::sleep(Duration::from_nanos(wait_nanos));
                 }
             })
             .expect("spawn watchdog thread");

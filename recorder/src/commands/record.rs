@@ -4,7 +4,9 @@
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::time::Duration;
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, RecvTimeoutError};
+use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use clap::{Args, ValueEnum};
@@ -94,6 +96,9 @@ pub struct RecordArgs {
     /// Test hook: loop-panic@N | writer-panic@N | stall@N:MILLIS.
     #[arg(long, hide = true)]
     pub inject_fault: Option<String>,
+    /// Test hook (sim): this long after the first encoder read, the read blocks forever.
+    #[arg(long, hide = true)]
+    pub sim_stall_after_secs: Option<f64>,
 }
 
 /// Encoder resolution of the `--sim-ideal` leg, cycles per motor revolution.
@@ -243,6 +248,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             options: sim_options,
             virtual_clock: args.sim_fast,
             pin_log,
+            stall_after_nanos: args.sim_stall_after_secs.map(|s| (s * 1e9) as u64),
         },
     )
     .context("opening the hardware backend")?;
@@ -334,12 +340,18 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         fault,
     };
     let show_status = !args.quiet && std::io::stderr().is_terminal();
-    let mut encoders = backend.encoders;
-    let mut clock = backend.clock;
-    let loop_result = std::thread::scope(|scope| {
-        let handle = std::thread::Builder::new()
+    // Not a scoped thread: a loop wedged in a hardware call must not keep the process alive
+    // once the watchdog has switched the motors off (see `wait_for_loop`).
+    let log = Arc::new(log);
+    let (done_tx, done_rx) = std::sync::mpsc::channel();
+    {
+        let (motors, log, stop, heartbeat) =
+            (motors.clone(), log.clone(), stop.clone(), heartbeat.clone());
+        let mut encoders = backend.encoders;
+        let mut clock = backend.clock;
+        std::thread::Builder::new()
             .name("control-loop".into())
-            .spawn_scoped(scope, || {
+            .spawn(move || {
                 let mut print_status = |s: &Status| {
                     let mut err = std::io::stderr().lock();
                     let _ = write!(
@@ -353,24 +365,44 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
                     );
                     let _ = err.flush();
                 };
-                recorder::run_loop(
-                    &settings,
-                    &profile,
-                    hold,
-                    LoopIo {
-                        motors: &motors,
-                        encoders: &mut *encoders,
-                        clock: &mut *clock,
-                        log: &log,
-                        stop: &stop,
-                        heartbeat: &heartbeat,
-                        status: if show_status { Some(&mut print_status) } else { None },
-                    },
-                )
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    recorder::run_loop(
+                        &settings,
+                        &profile,
+                        hold,
+                        LoopIo {
+                            motors: &motors,
+                            encoders: &mut *encoders,
+                            clock: &mut *clock,
+                            log: &log,
+                            stop: &stop,
+                            heartbeat: &heartbeat,
+                            status: if show_status { Some(&mut print_status) } else { None },
+                        },
+                    )
+                }));
+                // Our handle on the writer goes before the result, so `run` can finish the file.
+                drop(log);
+                let _ = done_tx.send(result);
             })
-            .expect("spawn control loop thread");
-        handle.join()
-    });
+            .context("starting the control loop thread")?;
+    }
+    let grace = Duration::from_secs_f64((2.0 * config.flush_interval_secs).max(1.0));
+    let Some(loop_result) = wait_for_loop(&done_rx, &watchdog, grace) else {
+        // The watchdog has stopped the motors (it sets `tripped` after `stop` returned). The
+        // writer kept flushing meanwhile, so the file holds every tick up to the stall; it
+        // cannot be finished while the wedged thread holds the writer's handle.
+        drop(watchdog);
+        bail!(
+            "the control loop is stuck in a hardware call: the watchdog stopped the motors after {} s; \
+             {} holds every tick up to the stall but has no summary (`analyzer recover` completes it)",
+            config.watchdog_timeout_secs,
+            out.display()
+        );
+    };
+    let Ok(log) = Arc::try_unwrap(log) else {
+        bail!("internal error: the control loop still holds the log writer");
+    };
     // 5. Motors off before anything else can go wrong.
     let off = motors.stop();
     drop(watchdog);
@@ -450,4 +482,33 @@ fn run_end(reason: &str, outcome: Option<&recorder::LoopOutcome>) -> BTreeMap<St
     }
     let _ = JOINT_COUNT;
     m
+}
+
+/// What the control-loop thread hands back: its result, or the payload of its panic.
+type LoopResult = std::thread::Result<Result<recorder::LoopOutcome, recorder::HardwareError>>;
+
+/// Waits for the control loop to end. `None` when the watchdog tripped and the loop still had
+/// not returned `grace` later: it is wedged in a call that does not come back.
+fn wait_for_loop(
+    done: &Receiver<LoopResult>,
+    watchdog: &Watchdog,
+    grace: Duration,
+) -> Option<LoopResult> {
+    let mut tripped_at: Option<Instant> = None;
+    loop {
+        match done.recv_timeout(Duration::from_millis(20)) {
+            Ok(result) => return Some(result),
+            // The thread always sends (its panics are caught), so this is unreachable in practice.
+            Err(RecvTimeoutError::Disconnected) => {
+                return Some(Err(Box::new("the control loop thread vanished")));
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                if watchdog.tripped()
+                    && tripped_at.get_or_insert_with(Instant::now).elapsed() > grace
+                {
+                    return None;
+                }
+            }
+        }
+    }
 }

@@ -99,6 +99,7 @@ impl SimLeg {
                 self.truth.options.encoder_noise_std_counts
             },
             ideal: self.truth.options.ideal,
+            stall: None,
         }
     }
 
@@ -190,11 +191,29 @@ pub struct SimEncoders {
     rng: Prng,
     noise_std_counts: f64,
     ideal: bool,
+    /// Test hook: (after how long, first read time): from then on every read blocks forever.
+    stall: Option<(u64, Option<u64>)>,
+}
+
+impl SimEncoders {
+    /// Test hook (`--sim-stall-after-secs`): `after_nanos` after the first read, the encoder read
+    /// blocks for good, as a wedged driver or bus would: the watchdog's path.
+    pub fn stall_after(&mut self, after_nanos: u64) {
+        self.stall = Some((after_nanos, None));
+    }
 }
 
 impl EncoderInput for SimEncoders {
     fn read_all(&mut self) -> Result<[EncoderSample; JOINT_COUNT], HardwareError> {
         let t = (self.now)();
+        if let Some((after, first)) = &mut self.stall {
+            let first = *first.get_or_insert(t);
+            if t.saturating_sub(first) >= *after {
+                loop {
+                    std::thread::park();
+                }
+            }
+        }
         let mut s = self.shared.lock().unwrap_or_else(|p| p.into_inner());
         if let Some(t0) = s.last_sample_nanos {
             let dt_nanos = t.saturating_sub(t0);
