@@ -5,6 +5,7 @@
 #   scripts/soak.sh                 # 1 h of ticks at 1 kHz on the virtual clock (--sim-fast): 3.6 M ticks
 #   scripts/soak.sh --real-time     # the same hour in real time, as on the robot (drops are possible there)
 #   scripts/soak.sh [--real-time] SECS [RATE_HZ] [OUT.mcap]
+#   SOAK_CONFIG=leg.toml scripts/soak.sh --real-time   # e.g. a longer watchdog on a loaded machine
 #
 # Prints RSS (VmRSS, kB) at 5 %, 50 % and 100 % of the run and its peak (VmHWM), the ticks the
 # recorder says it ran (run_end `ticks`), the ticks it counted as dropped (run_end
@@ -32,7 +33,9 @@ analyzer="$CARGO_TARGET_DIR/debug/analyzer"
 samples="$out.rss"
 : >"$samples"
 start=$(date +%s.%N)
-"$recorder" --backend sim "${mode[@]}" --quiet --duration "$secs" --rate "$rate" \
+config=()
+[ -n "${SOAK_CONFIG:-}" ] && config=(--config "$SOAK_CONFIG")
+"$recorder" --backend sim "${mode[@]}" "${config[@]}" --quiet --duration "$secs" --rate "$rate" \
     --profile chirp --amplitude 0.4 --frequency 0.2 --chirp-to 5 --out "$out" 2>"$out.stderr" &
 pid=$!
 # One sample a second (the virtual-clock run is short: every 0.2 s).
@@ -58,6 +61,9 @@ info=$("$analyzer" info --all "$out")
 ticks_in_file=$(awk '/^ticks:/ {print $2}' <<<"$info")
 ran=$(awk '$1 == "ticks" && $2 == "=" {print $3}' <<<"$info")
 dropped=$(awk '$1 == "dropped_records" && $2 == "=" {print $3}' <<<"$info")
+overruns=$(awk '$1 == "overruns" && $2 == "=" {print $3}' <<<"$info")
+late=$(awk '$1 == "worst_lateness_nanos" && $2 == "=" {print $3}' <<<"$info")
+echo "soak: run_end overruns $overruns (ticks later than one period), worst lateness $late ns"
 clock=real-time
 [ ${#mode[@]} -gt 0 ] && clock=virtual
 python3 - "$samples" "$start" "$end" "$secs" "$rate" "$ticks_in_file" "$ran" "$dropped" "$out" "$clock" <<'PY'

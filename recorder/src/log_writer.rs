@@ -20,7 +20,7 @@ use crate::log_format::{
     ATTACHMENT_CONFIG, ATTACHMENT_CONFIG_MEDIA_TYPE, FrameTransforms, LegJoints, LoopDiagnostics,
     MCAP_PROFILE, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
 };
-use crate::{JOINT_COUNT, LogError};
+use crate::{Heartbeat, JOINT_COUNT, LogError};
 
 /// One tick as the loop produced it (plain data: no allocation on the loop).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -77,6 +77,9 @@ pub struct WriterOptions {
     /// clock (`--sim-fast`), where the loop outruns any disk and there is no
     /// real time to keep: dropping there would lose data for nothing.
     pub backpressure: bool,
+    /// Beaten while a backpressured send waits, so the stall watchdog (real time) does not take
+    /// a slow fdatasync of a virtual-clock run for a hung loop.
+    pub waiting_heartbeat: Option<Heartbeat>,
 }
 
 impl Default for WriterOptions {
@@ -89,6 +92,7 @@ impl Default for WriterOptions {
             compression_level: 0,
             message_indexes: false,
             backpressure: false,
+            waiting_heartbeat: None,
         }
     }
 }
@@ -117,6 +121,7 @@ pub struct LogHandle {
     join: Option<JoinHandle<Result<WriterReport, LogError>>>,
     dropped: Arc<AtomicU64>,
     backpressure: bool,
+    waiting_heartbeat: Option<Heartbeat>,
 }
 
 /// Outcome of a non-blocking send.
@@ -213,6 +218,7 @@ impl LogHandle {
         let (writer, sync, channels) = open(path, &options, &header)?;
         let (tx, rx) = sync_channel(options.queue_capacity.max(1));
         let backpressure = options.backpressure;
+        let waiting_heartbeat = options.waiting_heartbeat.take();
         let (end_tx, end_rx) = sync_channel(1);
         let transforms = options.transforms.take();
         let join = std::thread::Builder::new()
@@ -238,6 +244,7 @@ impl LogHandle {
             join: Some(join),
             dropped: Arc::new(AtomicU64::new(0)),
             backpressure,
+            waiting_heartbeat,
         })
     }
 
@@ -246,10 +253,20 @@ impl LogHandle {
     pub fn try_log(&self, item: LogItem) -> Result<Sent, LogError> {
         let tx = self.tx.as_ref().ok_or(LogError::WriterGone)?;
         if self.backpressure {
-            return tx
-                .send(item)
-                .map(|()| Sent::Queued)
-                .map_err(|_| LogError::WriterGone);
+            let mut item = item;
+            loop {
+                match tx.try_send(item) {
+                    Ok(()) => return Ok(Sent::Queued),
+                    Err(TrySendError::Full(back)) => {
+                        item = back;
+                        if let Some(h) = &self.waiting_heartbeat {
+                            h.beat();
+                        }
+                        std::thread::sleep(Duration::from_micros(100));
+                    }
+                    Err(TrySendError::Disconnected(_)) => return Err(LogError::WriterGone),
+                }
+            }
         }
         match tx.try_send(item) {
             Ok(()) => Ok(Sent::Queued),
@@ -469,5 +486,35 @@ impl WriterThread {
         result?;
         self.report.messages_written += 1;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_backpressured_send_that_waits_keeps_the_heartbeat_going() {
+        // Regression: a 1-hour --sim-fast soak tripped the watchdog while the loop waited on a
+        // slow fdatasync in `send`. Queue of one, writer polling every 10 ms: sends must wait.
+        let path = std::env::temp_dir().join(format!("heartbeat-{}.mcap", std::process::id()));
+        let heartbeat = Heartbeat::default();
+        let options = WriterOptions {
+            queue_capacity: 1,
+            backpressure: true,
+            waiting_heartbeat: Some(heartbeat.clone()),
+            ..WriterOptions::default()
+        };
+        let log = LogHandle::create(&path, options, FileHeader::default()).unwrap();
+        for tick in 0..50 {
+            let record = TickRecord {
+                tick,
+                ..TickRecord::default()
+            };
+            assert_eq!(log.try_log(LogItem::Tick(record)).unwrap(), Sent::Queued);
+        }
+        assert_ne!(heartbeat.last_nanos(), 0, "no beat while waiting");
+        assert_eq!(log.finish(BTreeMap::new()).unwrap().ticks_written, 50);
+        let _ = std::fs::remove_file(path);
     }
 }

@@ -20,6 +20,10 @@ impl Heartbeat {
     fn last(&self) -> u64 {
         self.0.load(Ordering::Acquire)
     }
+    /// CLOCK_MONOTONIC ns of the last beat (0: none yet).
+    pub fn last_nanos(&self) -> u64 {
+        self.last()
+    }
 }
 
 /// A running watchdog; dropping it stops the thread.

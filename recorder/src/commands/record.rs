@@ -298,6 +298,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     } else {
         (config.loop_rate_hz / config.viz_rate_hz).round().max(1.0) as u64
     };
+    let heartbeat = Heartbeat::default();
     let writer_options = WriterOptions {
         flush_interval: Duration::from_secs_f64(config.flush_interval_secs),
         // Two seconds of ticks: rides out an SD card's slow fdatasync.
@@ -307,6 +308,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             recorder::leg_transforms(&leg_params, t, q)
         })),
         backpressure: args.sim_fast,
+        waiting_heartbeat: Some(heartbeat.clone()),
         ..WriterOptions::default()
     };
     let header = FileHeader {
@@ -318,7 +320,6 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", out.display()))?;
 
     // 4. The loop, on its own thread so a panic there becomes an error here.
-    let heartbeat = Heartbeat::default();
     let watchdog = Watchdog::spawn(
         heartbeat.clone(),
         Duration::from_secs_f64(config.watchdog_timeout_secs),
