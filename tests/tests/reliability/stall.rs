@@ -18,8 +18,9 @@ use crate::{
     WATCHDOG_SECS, analyzer, assert_ran_then_off, assert_ticks_contiguous, recorder, test_config,
 };
 
-/// OS wake-up latency of the watchdog thread and this test's 1 ms polling, on a loaded machine.
-const WAKE_UP_ALLOWANCE_SECS: f64 = 0.05;
+/// OS wake-up latency of the watchdog thread and this test's 1 ms polling, on a loaded machine
+/// (measured here: 0.5–6 ms; a loaded 2-core CI machine has shown 90 ms wake-up delays).
+const WAKE_UP_ALLOWANCE_SECS: f64 = 0.1;
 const STALL_AFTER_SECS: f64 = 0.6;
 const PERIOD_SECS: f64 = 1.0 / 500.0;
 
