@@ -388,7 +388,14 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
             })
             .context("starting the control loop thread")?;
     }
-    let grace = Duration::from_secs_f64((2.0 * config.flush_interval_secs).max(1.0));
+    // How long a loop that outlived the watchdog may take to come back (a long stall ends, the
+    // loop sees the stop flag) before it counts as wedged: long enough for the writer to flush
+    // what it has, and for stalls of a few timeouts (tests stall for 3 timeouts).
+    let grace = Duration::from_secs_f64(
+        (2.0 * config.flush_interval_secs)
+            .max(5.0 * config.watchdog_timeout_secs)
+            .max(2.0),
+    );
     let Some(loop_result) = wait_for_loop(&done_rx, &watchdog, grace) else {
         // The watchdog has stopped the motors (it sets `tripped` after `stop` returned). The
         // writer kept flushing meanwhile, so the file holds every tick up to the stall; it
