@@ -34,11 +34,14 @@ done
 "$recorder" --backend sim --sim-fast --quiet --duration 0.1 --profile sine --out "$seeds/fresh-sim-fast.mcap"
 # Real time, 0.25 s flushes: several chunks; the second one is cut by kill -9 mid-run.
 "$recorder" --backend sim --quiet --duration 0.6 --profile chirp --out "$seeds/fresh-real-time.mcap"
-"$recorder" --backend sim --quiet --profile sine --out "$seeds/fresh-killed.mcap" &
-pid=$!
-sleep 0.45
-kill -9 "$pid"
-wait "$pid" 2>/dev/null || true
+# (In a subshell so bash's "Killed" job notice stays out of the output.)
+(
+    "$recorder" --backend sim --quiet --profile sine --out "$seeds/fresh-killed.mcap" &
+    pid=$!
+    sleep 0.45
+    kill -9 "$pid"
+    wait "$pid"
+) 2>/dev/null || true
 "$recorder" default-config >"$corpus/parse_config/default.toml"
 
 cd fuzz
