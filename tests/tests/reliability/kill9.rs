@@ -23,6 +23,8 @@ const DEFAULT_TRIALS: usize = 20;
 /// Kill moments are uniform in this range after the spawn, s: from inside start-up (before the
 /// header is on disk) to several flush intervals into the run.
 const KILL_AFTER_SECS: (f64, f64) = (0.005, 1.6);
+/// Start-up: before the process has opened the file, while it writes the header, just after.
+const EARLY_KILLS_SECS: [f64; 3] = [0.001, 0.008, 0.02];
 /// The recorder's default `flush_interval_secs`.
 const FLUSH_INTERVAL_SECS: f64 = 0.25;
 /// The writer thread looks at its queue every 10 ms.
@@ -67,7 +69,11 @@ fn kill_9_at_random_moments_loses_at_most_the_flush_interval() {
     let bound_secs = FLUSH_INTERVAL_SECS + WRITER_POLL_SECS + SCHEDULING_ALLOWANCE_SECS;
     let mut results = Vec::new();
     for trial in 0..trials {
-        let after = KILL_AFTER_SECS.0 + rng.uniform() * (KILL_AFTER_SECS.1 - KILL_AFTER_SECS.0);
+        // The first few inside start-up, where random moments rarely land.
+        let after = match EARLY_KILLS_SECS.get(trial) {
+            Some(&early) => early,
+            None => KILL_AFTER_SECS.0 + rng.uniform() * (KILL_AFTER_SECS.1 - KILL_AFTER_SECS.0),
+        };
         let file = dir.join(format!("run-{trial}.mcap"));
         let mut child = recorder()
             .args([
