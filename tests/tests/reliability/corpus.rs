@@ -289,9 +289,13 @@ fn damaged_chunks_lose_only_themselves() {
     assert!(ticks > 0 && ticks < whole / 2, "{ticks} of {whole}");
 
     // A string inside a metadata record declaring 4 GiB (the fuzzer's finding): that record is
-    // lost, the analysis does not need it.
+    // lost; the analysis does not need it (`sim_truth`: only `--true-params` reads it).
     let mut huge = bytes.clone();
-    let meta = records(&bytes, 0x0C)[0];
+    let name = b"sim_truth";
+    let meta = *records(&bytes, 0x0C)
+        .iter()
+        .find(|&&at| bytes[at + 13..].starts_with(name))
+        .expect("a sim_truth metadata record");
     huge[meta + 9..meta + 13].copy_from_slice(&u32::MAX.to_le_bytes());
     let file = write(&dir, "string-length.mcap", &huge);
     let ticks = assert_warning(
@@ -348,8 +352,8 @@ fn bad_records_and_values_are_named() {
             &bytes,
             &Edit {
                 tick: Some(|k, msg, _| match k {
-                    100 => msg.duty[1] = f64::NAN,
-                    200 => msg.duty[2] = f64::INFINITY,
+                    100 => msg.duty[1] = f32::NAN,
+                    200 => msg.duty[2] = f32::INFINITY,
                     _ => {}
                 }),
                 ..Edit::default()
@@ -376,10 +380,9 @@ fn bad_records_and_values_are_named() {
             &Edit {
                 tick: Some(|k, msg, log_time| {
                     if k == 300 {
+                        // The sample times are offsets from the log time: they go back with it.
                         *log_time -= 1_000_000_000;
-                        for t in &mut msg.sample_time_nanos {
-                            *t -= 1_000_000_000;
-                        }
+                        assert!(msg.sample_offset_nanos.iter().all(|&o| o.abs() < 1_000_000));
                     }
                 }),
                 ..Edit::default()
