@@ -143,10 +143,20 @@ fn check_file(file: &std::path::Path, killed_at: u64, what: &str) -> Trial {
         .filter(|log| log.metadata.contains_key(META_RECORDER));
     let Some(log) = log else {
         // The header (metadata first) is fdatasync'd before the loop starts, so no tick existed.
+        // `info` then says so by name: exit 1 when not even the magic made it to disk, exit 3
+        // ("cut off", no tick) when the file stops after the magic (found by CI: a kill 8 ms
+        // after spawn).
         if file.exists() {
             let out = analyzer(&["info", name]);
-            assert_eq!(out.status.code(), Some(1), "{what}: {}", stderr(&out));
-            assert!(stderr(&out).contains(name), "{what}: {}", stderr(&out));
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            match out.status.code() {
+                Some(1) => assert!(stderr(&out).contains(name), "{what}: {}", stderr(&out)),
+                Some(3) => assert!(
+                    stdout.contains(name) && stdout.contains("ticks:     0\n"),
+                    "{what}: {stdout}"
+                ),
+                other => panic!("{what}: analyzer info exit {other:?}: {}", stderr(&out)),
+            }
         }
         return Trial::BeforeHeader;
     };
