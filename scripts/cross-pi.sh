@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 TARGETS=(aarch64-unknown-linux-gnu armv7-unknown-linux-gnueabihf)
-export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-/work/target-recorder}"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"
 RUN_TESTS=1
 [[ "${1:-}" == "--no-test" ]] && RUN_TESTS=0
 
