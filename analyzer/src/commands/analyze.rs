@@ -74,19 +74,7 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
     let Some(input) = &args.input else {
         bail!("no recording given: `analyzer RUN.mcap` (or `analyzer --help`)");
     };
-    if !(args.horizon > 0.0 && args.horizon.is_finite()) {
-        bail!(
-            "--horizon must be a positive number of seconds, got {}",
-            args.horizon
-        );
-    }
-    if !(args.state_fit >= 0.0 && args.state_fit < args.horizon) {
-        bail!(
-            "--state-fit must be ≥ 0 and shorter than --horizon ({} s), got {}",
-            args.horizon,
-            args.state_fit
-        );
-    }
+    super::check_prediction_window(args.horizon, args.state_fit)?;
     let progress = Progress::new();
     progress.stage("read", &format!("reading {}", input.display()));
     let mut rec = Recording::open(input)?;

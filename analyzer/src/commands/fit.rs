@@ -46,19 +46,7 @@ pub struct FitArgs {
 }
 
 pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
-    if !(args.horizon > 0.0 && args.horizon.is_finite()) {
-        bail!(
-            "--horizon must be a positive number of seconds, got {}",
-            args.horizon
-        );
-    }
-    if !(args.state_fit >= 0.0 && args.state_fit < args.horizon) {
-        bail!(
-            "--state-fit must be ≥ 0 and shorter than --horizon ({} s), got {}",
-            args.horizon,
-            args.state_fit
-        );
-    }
+    super::check_prediction_window(args.horizon, args.state_fit)?;
     if !(args.max_rel_std > 0.0) {
         bail!("--max-rel-std must be > 0, got {}", args.max_rel_std);
     }

@@ -5,3 +5,17 @@ pub mod fit;
 pub mod info;
 pub mod recover;
 pub mod simulate;
+
+/// `--horizon` and `--state-fit`, as `analyze` and `fit` both take them: a positive horizon and a
+/// state fit that is shorter than it.
+pub fn check_prediction_window(horizon_secs: f64, state_fit_secs: f64) -> anyhow::Result<()> {
+    if !(horizon_secs > 0.0 && horizon_secs.is_finite()) {
+        anyhow::bail!("--horizon must be a positive number of seconds, got {horizon_secs}");
+    }
+    if !(state_fit_secs >= 0.0 && state_fit_secs < horizon_secs) {
+        anyhow::bail!(
+            "--state-fit must be ≥ 0 and shorter than --horizon ({horizon_secs} s), got {state_fit_secs}"
+        );
+    }
+    Ok(())
+}

@@ -62,12 +62,7 @@ pub fn print_table(
         }
         writeln!(out)?;
     }
-    let missing: Vec<String> = solution
-        .estimates
-        .iter()
-        .filter(|e| !e.status.identifiable())
-        .map(|e| e.parameter.key())
-        .collect();
+    let missing = not_identifiable(solution);
     writeln!(out)?;
     if missing.is_empty() {
         writeln!(out, "every parameter was identifiable from this recording")?;
@@ -101,12 +96,7 @@ pub fn to_json(solution: &Solution, truth: Option<&ModelParams>) -> serde_json::
             })
         })
         .collect();
-    let missing: Vec<String> = solution
-        .estimates
-        .iter()
-        .filter(|e| !e.status.identifiable())
-        .map(|e| e.parameter.key())
-        .collect();
+    let missing = not_identifiable(solution);
     json!({
         "rms_start_rad": solution.rms_start_rad,
         "rms_fitted_rad": solution.rms_fitted_rad,
@@ -114,4 +104,14 @@ pub fn to_json(solution: &Solution, truth: Option<&ModelParams>) -> serde_json::
         "parameters": parameters,
         "not_identifiable": missing,
     })
+}
+
+/// The keys of the parameters the recording could not identify, in order.
+fn not_identifiable(solution: &Solution) -> Vec<String> {
+    solution
+        .estimates
+        .iter()
+        .filter(|e| !e.status.identifiable())
+        .map(|e| e.parameter.key())
+        .collect()
 }

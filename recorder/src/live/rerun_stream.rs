@@ -51,16 +51,17 @@ impl RerunSink {
 
     fn send(&self, ticks: &[TickRecord]) -> rerun::RecordingStreamResult<()> {
         let all: Vec<&TickRecord> = ticks.iter().collect();
+        let time = self.time(&all);
         for j in 0..JOINT_COUNT {
             let name = &self.joint_names[j];
             self.rec.send_columns(
                 format!("joints/{name}/q_rad"),
-                [self.time(&all)],
+                [time.clone()],
                 rerun::Scalars::new(ticks.iter().map(|t| t.q_rad[j])).columns_of_unit_batches()?,
             )?;
             self.rec.send_columns(
                 format!("duty/{name}"),
-                [self.time(&all)],
+                [time.clone()],
                 rerun::Scalars::new(ticks.iter().map(|t| t.duty[j])).columns_of_unit_batches()?,
             )?;
         }
