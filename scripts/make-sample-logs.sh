@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates every file in sample_logs/: the recordings of the simulated leg and, per file,
 # <name>.summary.json written by the independent Python reader (tests/py/read_mcap.py, PyPI mcap),
-# not by our Rust code. tests/tests/readers checks the files against those summaries.
+# not by our Rust code. tests/tests/system/readers checks the files against those summaries.
 #
 # Deterministic: every run is on the sim's virtual clock (--sim-fast) with a fixed seed and a fixed
 # start time (--sim-start-unix-nanos), and the recorder is called by name from inside the output

@@ -10,7 +10,7 @@
 # Prints RSS (VmRSS, kB) at 5 %, 50 % and 100 % of the run and its peak (VmHWM), the ticks the
 # recorder says it ran (run_end `ticks`), the ticks it counted as dropped (run_end
 # `dropped_records`) and the ticks `analyzer info` reads from the file. Not part of CI (too long);
-# tests/tests/reliability/soak.rs is the short variant that is.
+# tests/tests/system/reliability/soak.rs is the short variant that is.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target}"

@@ -3,8 +3,7 @@
 //! scripts/make-sample-logs.sh relies on). Also: on the virtual clock chunks close every
 //! `flush_interval_secs` of log time.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use approx::assert_relative_eq;
 use recorder::log_format::*;

@@ -16,7 +16,7 @@ use recorder::log_format::{
     KEY_REALTIME_MINUS_MONOTONIC_NANOS, KEY_START_REALTIME_NANOS, LogReader, META_RECORDER,
 };
 
-use crate::{analyzer, assert_ticks_contiguous, recorder, stderr, test_config};
+use super::{analyzer, assert_ticks_contiguous, recorder, stderr, test_config};
 
 /// Trials per run of the test (`MINIBOT_KILL9_TRIALS` for more; scripts/kill9.sh).
 const DEFAULT_TRIALS: usize = 20;

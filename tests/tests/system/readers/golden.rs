@@ -1,4 +1,4 @@
-use crate::{
+use super::{
     SAMPLE_LOGS, assert_same_summary, count, golden_summary, node_summary, python_summary,
     sample_log, sample_logs_dir,
 };

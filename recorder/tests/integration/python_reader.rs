@@ -1,8 +1,7 @@
 //! The independent reader: PyPI `mcap` + `mcap-protobuf-support` decode every
 //! message with the schema stored in the file.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn python_mcap_reader_decodes_every_message() {

@@ -139,7 +139,7 @@ fn the_robot_urdf_puts_each_leg_where_the_quadruped_does() {
 fn the_leg_urdf_is_attached_to_each_recording_with_its_robot_record_lengths() {
     let dir = scratch("urdf_attached");
     let file = dir.join("run.mcap");
-    crate::record(&file, 0.2, &[]);
+    super::record(&file, 0.2, &[]);
     let log = LogReader::open(&file).unwrap();
     let attached = String::from_utf8(log.attachments[ATTACHMENT_URDF].clone()).unwrap();
     assert_eq!(attached, ok(&run("recorder", &["urdf"])));

@@ -6,7 +6,7 @@
 use minibot_tests::{ok, run, scratch};
 use recorder::log_format::{KEY_DROPPED_RECORDS, KEY_TICKS, LogReader, META_RUN_END};
 
-use crate::{analyzer, assert_ticks_contiguous};
+use super::{analyzer, assert_ticks_contiguous};
 
 #[test]
 fn sixty_thousand_ticks_at_1_khz_all_reach_the_file() {

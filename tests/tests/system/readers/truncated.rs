@@ -1,6 +1,6 @@
 use minibot_tests::run;
 
-use crate::{count, golden_summary, sample_log};
+use super::{count, golden_summary, sample_log};
 
 #[test]
 fn the_analyzer_recovers_from_the_cut_off_sample_what_the_independent_readers_read() {

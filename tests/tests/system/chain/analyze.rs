@@ -1,6 +1,6 @@
 use minibot_tests::{ok, rerun_cli, run, scratch};
 
-use crate::{analyze_json, max_over_joints, record};
+use super::{analyze_json, max_over_joints, record};
 
 #[test]
 fn nominal_model_errors_are_non_zero_finite_and_sane() {

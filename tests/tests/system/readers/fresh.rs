@@ -1,7 +1,7 @@
 use minibot_tests::{ok, run, scratch};
 
-use crate::rerun::assert_converts_with_leg_transforms;
-use crate::{assert_same_summary, count, node_summary, python_summary};
+use super::rerun::assert_converts_with_leg_transforms;
+use super::{assert_same_summary, count, node_summary, python_summary};
 
 #[test]
 fn a_fresh_recording_reads_the_same_in_python_node_and_rerun() {

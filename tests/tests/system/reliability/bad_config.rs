@@ -3,7 +3,7 @@
 
 use minibot_tests::scratch;
 
-use crate::{recorder, stderr};
+use super::{recorder, stderr};
 
 /// The default config as TOML with the first line starting with `key =` replaced by `line`
 /// (or `line` added at the top when there is none).

@@ -3,7 +3,7 @@ use std::path::Path;
 
 use minibot_tests::{rerun_cli, run, scratch};
 
-use crate::{SAMPLE_LOGS, count, golden_summary, sample_log};
+use super::{SAMPLE_LOGS, count, golden_summary, sample_log};
 
 /// The leg's frame chain as `/tf` carries it, parent → child.
 const LEG_FRAMES: [(&str, &str); 4] = [

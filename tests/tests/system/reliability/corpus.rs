@@ -22,7 +22,7 @@ use recorder::log_format::{
     joint_key,
 };
 
-use crate::stderr;
+use super::stderr;
 
 /// Address space the analyzer gets here: far more than it needs for these small files (a few
 /// hundred MB of mappings), far less than any absurd declared length.
@@ -31,7 +31,7 @@ const ADDRESS_SPACE_LIMIT: u64 = 4 << 30;
 /// A real recording: 1.6 s in real time, so the file has several 0.25 s chunks.
 fn base(dir: &Path) -> Vec<u8> {
     let file = dir.join("base.mcap");
-    let config = crate::test_config(dir);
+    let config = super::test_config(dir);
     let args = "--backend sim --quiet --duration 1.6 --profile sine --amplitude 0.4 --frequency 2";
     let mut args: Vec<&str> = args.split(' ').collect();
     args.extend([

@@ -14,7 +14,7 @@ use std::time::{Duration, Instant};
 use minibot_tests::scratch;
 use recorder::log_format::LogReader;
 
-use crate::{
+use super::{
     WATCHDOG_SECS, analyzer, assert_ran_then_off, assert_ticks_contiguous, recorder, test_config,
 };
 

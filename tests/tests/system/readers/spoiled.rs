@@ -3,7 +3,7 @@ use std::process::Command;
 
 use minibot_tests::scratch;
 
-use crate::sample_log;
+use super::sample_log;
 
 /// Runs a reader that must fail and returns its stderr.
 fn failure(mut cmd: Command, what: &str) -> String {

@@ -2,8 +2,7 @@
 //! from the file's `sim_truth` metadata (one RK4 step per logged interval)
 //! reproduces the logged angles: the file holds everything needed.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use dynamics::{
     Command, DecayMode, GearMotor, JointActuator, JointFriction, L298Driver, LegParams, LegState,

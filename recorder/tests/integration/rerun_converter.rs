@@ -1,8 +1,7 @@
 //! Rerun's own MCAP converter (rerun-sdk 0.36.3's `rerun` CLI) turns a
 //! recording into an .rrd that verifies, with the leg as real transforms.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::process::Command;
 

@@ -1,8 +1,7 @@
 //! Every exit path leaves the motors off: the sim backend logs every pin
 //! write, and the last write to each motor pin must be 0 (EN duty 0, IN low).
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::os::unix::process::CommandExt;
 use std::process::{Child, Stdio};

@@ -6,15 +6,13 @@
 //! - a client that subscribes and then never reads does not cost the loop or the file a tick;
 //! - `--rerun-connect` streams to the real `rerun` CLI (rerun-sdk 0.36.3) and the entities arrive.
 
-mod common;
-
 use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
 use std::process::{Child, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 use prost::Message as _;
 use recorder::log_format::*;
 use tungstenite::client::IntoClientRequest;

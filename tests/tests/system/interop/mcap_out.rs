@@ -6,7 +6,7 @@ use std::process::Command;
 
 use minibot_tests::{rerun_cli, run, scratch, workspace_root};
 
-use crate::record;
+use super::record;
 
 fn success(what: &str, out: &std::process::Output) -> String {
     let text = format!(

@@ -7,7 +7,7 @@ use std::process::Command;
 
 use minibot_tests::{run, scratch};
 
-use crate::{analyze_json, max_over_joints, record, record_with};
+use super::{analyze_json, max_over_joints, record, record_with};
 
 /// The link masses as the user would weigh them, here the sim plant's own (`sim_truth`), read
 /// with the independent PyPI `mcap` reader and written as a `--params` file. The fit takes the

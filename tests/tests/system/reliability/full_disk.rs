@@ -9,7 +9,7 @@ use std::process::Output;
 use minibot_tests::scratch;
 use recorder::log_format::{LogReader, META_CALIBRATION, META_RECORDER};
 
-use crate::{
+use super::{
     analyzer, assert_ran_then_off, assert_ticks_contiguous, recorder, stderr, test_config,
 };
 

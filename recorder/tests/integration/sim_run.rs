@@ -1,8 +1,7 @@
 //! End-to-end runs of the binary on the simulated leg, read back with the
 //! crate's own reader.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use recorder::log_format::*;
 use recorder::{Config, JOINT_COUNT};

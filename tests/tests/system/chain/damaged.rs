@@ -1,6 +1,6 @@
 use minibot_tests::{ok, run, scratch};
 
-use crate::{analyze_json, record_with};
+use super::{analyze_json, record_with};
 
 #[test]
 fn a_cut_off_file_is_analysed_up_to_the_damage_with_exit_code_3() {

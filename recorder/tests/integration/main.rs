@@ -1,0 +1,35 @@
+//! The recorder's integration tests, one binary (one link instead of twelve: each test binary
+//! links the whole recorder, and on CI's disk and two cores that added up).
+//!
+//! Index:
+//! - `common`: spawning the recorder binary (through qemu under `RECORDER_TEST_RUNNER`), temp dirs.
+//! - Pure library, no process:
+//!   - `config_validation`: each rejected config names its key and value.
+//!   - `l298n_truth_table`: the H-bridge sequencing against the datasheet table, scripted pin mock.
+//!   - `quadrature`: ×4 decoding against the Gray-code sequence.
+//!   - `profiles`: the command profiles and the position hold.
+//!   - `log_format`: prost decoding agrees with the foxglove derive; transforms match the model.
+//! - Through the binary, on the simulated leg:
+//!   - `sim_run`: end-to-end runs read back with the crate's reader.
+//!   - `sim_start`: `--sim-initial-q`, start times, virtual clock.
+//!   - `ideal_replay`: the file alone reproduces the simulated angles.
+//!   - `exit_paths`: every way out leaves the motors off.
+//!   - `live`: the Foxglove WebSocket server and `--rerun-connect`.
+//! - Through independent readers of the file:
+//!   - `python_reader`: PyPI `mcap` decodes every message (`verify_mcap.py`).
+//!   - `rerun_converter`: `rerun mcap convert` + `rrd verify`.
+
+mod common;
+
+mod config_validation;
+mod exit_paths;
+mod ideal_replay;
+mod l298n_truth_table;
+mod live;
+mod log_format;
+mod profiles;
+mod python_reader;
+mod quadrature;
+mod rerun_converter;
+mod sim_run;
+mod sim_start;
