@@ -6,6 +6,7 @@
 #   scripts/soak.sh --real-time     # the same hour in real time, as on the robot (drops are possible there)
 #   scripts/soak.sh [--real-time] SECS [RATE_HZ] [OUT.mcap]
 #   SOAK_CONFIG=leg.toml scripts/soak.sh --real-time   # e.g. a longer watchdog on a loaded machine
+#   SOAK_SPLIT_SECS=600 scripts/soak.sh                # with --split-secs: parts of 10 min each
 #
 # Prints RSS (VmRSS, kB) at 5 %, 50 % and 100 % of the run and its peak (VmHWM), the ticks the
 # recorder says it ran (run_end `ticks`), the ticks it counted as dropped (run_end
@@ -25,7 +26,8 @@ rate="${2:-1000}"
 out="${3:-$CARGO_TARGET_DIR/soak/soak.mcap}"
 mkdir -p "$(dirname "$out")"
 
-cargo build --release -q -p recorder
+# Without the viewer features: the soak measures the loop and the writer, which need neither.
+cargo build --release -q -p recorder --no-default-features
 cargo build -q -p analyzer
 recorder="$CARGO_TARGET_DIR/release/recorder"
 analyzer="$CARGO_TARGET_DIR/debug/analyzer"
@@ -35,12 +37,14 @@ samples="$out.rss"
 start=$(date +%s.%N)
 config=()
 [ -n "${SOAK_CONFIG:-}" ] && config=(--config "$SOAK_CONFIG")
+[ -n "${SOAK_SPLIT_SECS:-}" ] && config+=(--split-secs "$SOAK_SPLIT_SECS")
+rm -f "${out%.mcap}"-[0-9][0-9][0-9][0-9]*.mcap
 "$recorder" --backend sim "${mode[@]}" "${config[@]}" --quiet --duration "$secs" --rate "$rate" \
     --profile chirp --amplitude 0.4 --frequency 0.2 --chirp-to 5 --out "$out" 2>"$out.stderr" &
 pid=$!
-# One sample a second (the virtual-clock run is short: every 0.2 s).
+# One sample a second (the virtual-clock run is short: every 0.05 s).
 period=1
-[ ${#mode[@]} -gt 0 ] && period=0.2
+[ ${#mode[@]} -gt 0 ] && period=0.05
 while kill -0 "$pid" 2>/dev/null; do
     if rss=$(awk '/^VmRSS/ {print $2}' "/proc/$pid/status" 2>/dev/null) && [ -n "$rss" ]; then
         hwm=$(awk '/^VmHWM/ {print $2}' "/proc/$pid/status" 2>/dev/null || echo 0)
@@ -57,8 +61,15 @@ if [ "$status" -ne 0 ]; then
     exit 1
 fi
 
-info=$("$analyzer" info --all "$out")
-ticks_in_file=$(awk '/^ticks:/ {print $2}' <<<"$info")
+# One file, or the parts of a split run (run_end of the last part has the run's totals).
+files=("$out")
+[ -n "${SOAK_SPLIT_SECS:-}" ] && files=("${out%.mcap}"-[0-9][0-9][0-9][0-9]*.mcap)
+ticks_in_file=0
+for f in "${files[@]}"; do
+    info=$("$analyzer" info --all "$f")
+    ticks_in_file=$((ticks_in_file + $(awk '/^ticks:/ {print $2}' <<<"$info")))
+done
+echo "soak: ${#files[@]} file(s)"
 ran=$(awk '$1 == "ticks" && $2 == "=" {print $3}' <<<"$info")
 dropped=$(awk '$1 == "dropped_records" && $2 == "=" {print $3}' <<<"$info")
 overruns=$(awk '$1 == "overruns" && $2 == "=" {print $3}' <<<"$info")

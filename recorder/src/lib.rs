@@ -47,7 +47,7 @@ pub use leg_frames::leg_transforms;
 pub use log_error::LogError;
 pub use log_writer::{
     FileHeader, LogHandle, LogItem, LoopWindow, Sent, TickRecord, TransformFn, WriterOptions,
-    WriterReport,
+    WriterReport, part_path,
 };
 pub use pid::PidHold;
 pub use profile::{CsvProfile, Profile, ProfileError, ProfileKind, parse_joint_list};

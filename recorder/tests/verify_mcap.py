@@ -37,13 +37,17 @@ def main(path):
                 fail(f"{ch.topic}: schema {schema.name}")
             if ch.message_encoding != "protobuf" or schema.encoding != "protobuf":
                 fail(f"{ch.topic}: not protobuf")
+        # Ticks run from 0 in one file; a later part of a split recording (`part` metadata
+        # with index > 0) goes on from where the previous part stopped.
+        part = {m.name: m.metadata for m in reader.iter_metadata()}.get("part", {})
+        first_part = part.get("index", "0") == "0"
         counts = {}
-        last_tick = -1
+        last_tick = -1 if first_part else None
         last_time = 0
         for schema, channel, message, decoded in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             if channel.topic == "/leg/joints":
-                if decoded.tick != last_tick + 1:
+                if last_tick is not None and decoded.tick != last_tick + 1:
                     fail(f"tick {decoded.tick} after {last_tick}")
                 last_tick = decoded.tick
                 if message.log_time <= last_time:

@@ -56,6 +56,12 @@ pub struct RecordArgs {
     /// Run length, s (default: until SIGINT/SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Split the recording into files of this many seconds of log time each: `--out run.mcap`
+    /// writes run-0000.mcap, run-0001.mcap, …, each complete on its own. Keeps the writer's
+    /// memory bounded on long runs (an MCAP summary indexes every chunk of its file). At least
+    /// the flush interval.
+    #[arg(long, value_name = "SECS")]
+    pub split_secs: Option<f64>,
     /// Loop rate, Hz (overrides the config; at most 1000).
     #[arg(long)]
     pub rate: Option<f64>,
@@ -199,6 +205,14 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         && !(d.is_finite() && d > 0.0)
     {
         bail!("--duration {d} must be a positive number of seconds");
+    }
+    if let Some(s) = args.split_secs
+        && !(s.is_finite() && s >= config.flush_interval_secs)
+    {
+        bail!(
+            "--split-secs {s} must be a number of seconds no smaller than the flush interval ({} s)",
+            config.flush_interval_secs
+        );
     }
     let amplitude = parse_joint_list("--amplitude", &args.amplitude)?;
     let frequency_hz = parse_joint_list("--frequency", &args.frequency)?;
@@ -382,6 +396,7 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         // the one a real-time run of the same length has, and it repeats.
         flush_on_log_time: args.sim_fast,
         waiting_heartbeat: Some(heartbeat.clone()),
+        split_interval: args.split_secs.map(Duration::from_secs_f64),
         ..WriterOptions::default()
     };
     let header = FileHeader {
@@ -390,8 +405,11 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         urdf: Some(super::urdf::urdf_for(&config, false)),
         start_log_time_nanos: backend.clock.now_nanos(),
     };
-    let log = LogHandle::create(&out, writer_options, header)
-        .with_context(|| format!("creating {}", out.display()))?;
+    let log =
+        LogHandle::create(&out, writer_options, header).with_context(|| match args.split_secs {
+            Some(_) => format!("creating {}", recorder::part_path(&out, 0).display()),
+            None => format!("creating {}", out.display()),
+        })?;
 
     // 4. The loop, on its own thread so a panic there becomes an error here.
     let watchdog = Watchdog::spawn(
@@ -509,7 +527,10 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
     off.context("switching the motors off at the end")?;
     let report = log
         .finish(run_end(&outcome.exit.describe(), Some(&outcome)))
-        .with_context(|| format!("writing {}", out.display()));
+        .with_context(|| match args.split_secs {
+            Some(_) => format!("writing the parts of {}", out.display()),
+            None => format!("writing {}", out.display()),
+        });
     if let Some(view) = live {
         let dropped = view.dropped();
         view.finish();
@@ -543,13 +564,20 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         }
         ExitReason::Completed | ExitReason::Stopped(_) => {
             let report = report?;
+            let written = match report.parts {
+                1 if args.split_secs.is_none() => out.display().to_string(),
+                n => format!(
+                    "{} … {} ({n} parts)",
+                    recorder::part_path(&out, 0).display(),
+                    report.last_path.display()
+                ),
+            };
             eprintln!(
-                "recorder: {} ticks ({}), {} bytes, worst lateness {} us -> {}",
+                "recorder: {} ticks ({}), {} bytes, worst lateness {} us -> {written}",
                 outcome.ticks,
                 outcome.exit.describe(),
                 report.bytes_on_disk,
                 outcome.worst_lateness_nanos / 1000,
-                out.display()
             );
             Ok(())
         }

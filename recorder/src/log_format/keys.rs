@@ -108,3 +108,17 @@ pub const KEY_TICKS: &str = "ticks";
 pub const KEY_DROPPED_RECORDS: &str = "dropped_records";
 pub const KEY_WORST_LATENESS_NANOS: &str = "worst_lateness_nanos";
 pub const KEY_OVERRUNS: &str = "overruns";
+
+// --- part (recordings split with `--split-secs`) ---
+/// Written at the start of every part of a split recording.
+pub const META_PART: &str = "part";
+/// 0 for the first part.
+pub const KEY_PART_INDEX: &str = "index";
+/// The file name of the part before this one ("" for the first).
+pub const KEY_PREVIOUS_PART: &str = "previous_part";
+/// In the `run_end` of a part that was closed for the next one: that part's file name.
+pub const KEY_NEXT_PART: &str = "next_part";
+/// In every split part's `run_end`: the ticks in this part (`ticks` in the last part is the run's).
+pub const KEY_PART_TICKS: &str = "part_ticks";
+/// The `exit_reason` of a part closed because the next one began.
+pub const EXIT_REASON_SPLIT: &str = "split";

@@ -13,6 +13,7 @@
 //!   - `sim_run`: end-to-end runs read back with the crate's reader.
 //!   - `sim_start`: `--sim-initial-q`, start times, virtual clock.
 //!   - `ideal_replay`: the file alone reproduces the simulated angles.
+//!   - `split`: `--split-secs` parts, each complete, every tick once.
 //!   - `exit_paths`: every way out leaves the motors off.
 //!   - `live`: the Foxglove WebSocket server and `--rerun-connect`.
 //! - Through independent readers of the file:
@@ -33,3 +34,4 @@ mod quadrature;
 mod rerun_converter;
 mod sim_run;
 mod sim_start;
+mod split;

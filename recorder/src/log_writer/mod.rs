@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, TrySendError, sync_channel};
@@ -19,9 +19,14 @@ use foxglove::Encode;
 use crate::live::LiveFeed;
 use crate::log_format::{
     ATTACHMENT_CONFIG, ATTACHMENT_CONFIG_MEDIA_TYPE, ATTACHMENT_URDF, ATTACHMENT_URDF_MEDIA_TYPE,
-    FrameTransforms, LegJoints, LoopDiagnostics, MCAP_PROFILE, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
+    EXIT_REASON_SPLIT, FrameTransforms, KEY_EXIT_REASON, KEY_NEXT_PART, KEY_PART_TICKS, LegJoints,
+    LoopDiagnostics, MCAP_PROFILE, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
 };
 use crate::{Heartbeat, JOINT_COUNT, LogError};
+
+mod parts;
+pub use parts::part_path;
+use parts::{Parts, file_name};
 
 /// One tick as the loop produced it (plain data: no allocation on the loop).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -89,6 +94,9 @@ pub struct WriterOptions {
     /// Beaten while a backpressured send waits, so the stall watchdog (real time) does not take
     /// a slow fdatasync of a virtual-clock run for a hung loop.
     pub waiting_heartbeat: Option<Heartbeat>,
+    /// Close the file every this much log time and go on in the next part (`part_path`);
+    /// `None`: one file, named as asked. Bounds the writer's memory (see `parts`).
+    pub split_interval: Option<Duration>,
 }
 
 impl Default for WriterOptions {
@@ -104,6 +112,7 @@ impl Default for WriterOptions {
             live: None,
             flush_on_log_time: false,
             waiting_heartbeat: None,
+            split_interval: None,
         }
     }
 }
@@ -119,12 +128,17 @@ pub struct FileHeader {
 }
 
 /// Totals reported when the writer finishes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct WriterReport {
     pub ticks_written: u64,
     pub messages_written: u64,
     pub flushes: u64,
+    /// Summed over the parts of a split recording.
     pub bytes_on_disk: u64,
+    /// Files written: 1, or the number of parts of a split recording.
+    pub parts: u32,
+    /// The last file written (the only one unless split).
+    pub last_path: PathBuf,
 }
 
 /// The loop's handle on the writer thread.
@@ -172,11 +186,18 @@ fn add_channel<T: Encode>(w: &mut McapFile, topic: &str) -> Result<u16, LogError
     )?)
 }
 
+/// What `open` needs of the options, kept by the writer thread for the next part.
+#[derive(Debug, Clone, Copy)]
+struct FileOptions {
+    compression_level: u32,
+    message_indexes: bool,
+}
+
 /// Opens `path` and writes the MCAP header, schemas, channels, metadata and
-/// attachment. Public so the benchmark can compare against a bare writer.
+/// attachments.
 fn open(
     path: &Path,
-    options: &WriterOptions,
+    options: FileOptions,
     header: &FileHeader,
 ) -> Result<(McapFile, File, Channels), LogError> {
     let create = |source| LogError::Create {
@@ -239,7 +260,16 @@ impl LogHandle {
         mut options: WriterOptions,
         header: FileHeader,
     ) -> Result<LogHandle, LogError> {
-        let (writer, sync, channels) = open(path, &options, &header)?;
+        let file_options = FileOptions {
+            compression_level: options.compression_level,
+            message_indexes: options.message_indexes,
+        };
+        let parts = options.split_interval.map(|i| Parts::new(path, i));
+        let (first_path, first_header) = match &parts {
+            Some(p) => (p.current_path(), header_of_part(&header, p)),
+            None => (path.to_path_buf(), header.clone()),
+        };
+        let (writer, sync, channels) = open(&first_path, file_options, &first_header)?;
         let (tx, rx) = sync_channel(options.queue_capacity.max(1));
         let backpressure = options.backpressure;
         let waiting_heartbeat = options.waiting_heartbeat.take();
@@ -253,6 +283,9 @@ impl LogHandle {
                     writer: Some(writer),
                     sync,
                     channels,
+                    path: first_path,
+                    file_options,
+                    split: parts.map(|p| (p, header)),
                     transforms,
                     tf_every: options.tf_every_n_ticks,
                     flush_interval: options.flush_interval,
@@ -349,6 +382,11 @@ struct WriterThread {
     writer: Option<McapFile>,
     sync: File,
     channels: Channels,
+    /// The file being written.
+    path: PathBuf,
+    file_options: FileOptions,
+    /// For a split recording: where it is, and the header every part starts with.
+    split: Option<(Parts, FileHeader)>,
     transforms: Option<TransformFn>,
     tf_every: u64,
     flush_interval: Duration,
@@ -404,8 +442,26 @@ impl WriterThread {
             // Parked, not slept: `finish` unparks us so the end is not delayed.
             std::thread::park_timeout(until_flush.min(WRITER_POLL));
         }
+        let mut run_end = end_rx.try_recv().ok();
+        if let (Some(end), Some((parts, _))) = (run_end.as_mut(), &self.split) {
+            let part_ticks = self.report.ticks_written - parts.ticks_before_part;
+            end.insert(KEY_PART_TICKS.to_string(), part_ticks.to_string());
+        }
+        let bytes = self.close_file(run_end)?;
+        let (closed_bytes, parts) = match &self.split {
+            Some((p, _)) => (p.closed_bytes, p.index + 1),
+            None => (0, 1),
+        };
+        self.report.bytes_on_disk = closed_bytes + bytes;
+        self.report.parts = parts;
+        self.report.last_path = self.path.clone();
+        Ok(std::mem::take(&mut self.report))
+    }
+
+    /// Writes `run_end` (if any) and the summary, syncs, and returns the file's size.
+    fn close_file(&mut self, run_end: Option<BTreeMap<String, String>>) -> Result<u64, LogError> {
         let mut writer = self.writer.take().ok_or(LogError::WriterGone)?;
-        if let Ok(run_end) = end_rx.try_recv() {
+        if let Some(run_end) = run_end {
             writer.write_metadata(&mcap::records::Metadata {
                 name: crate::log_format::META_RUN_END.to_string(),
                 metadata: run_end,
@@ -418,8 +474,37 @@ impl WriterThread {
             .flush()
             .map_err(|e| LogError::Mcap(e.into()))?;
         self.sync.sync_data().map_err(LogError::Sync)?;
-        self.report.bytes_on_disk = self.sync.metadata().map(|m| m.len()).unwrap_or(0);
-        Ok(self.report)
+        Ok(self.sync.metadata().map(|m| m.len()).unwrap_or(0))
+    }
+
+    /// Closes the current part (complete, with a `run_end` naming the next) and opens the next,
+    /// whose first message is the tick at `log_time_nanos`.
+    fn next_part(&mut self, log_time_nanos: u64) -> Result<(), LogError> {
+        let Some((parts, _)) = &self.split else {
+            return Ok(());
+        };
+        let next_path = part_path(&parts.base, parts.index + 1);
+        let part_ticks = self.report.ticks_written - parts.ticks_before_part;
+        let run_end = BTreeMap::from([
+            (KEY_EXIT_REASON.to_string(), EXIT_REASON_SPLIT.to_string()),
+            (KEY_NEXT_PART.to_string(), file_name(&next_path)),
+            (KEY_PART_TICKS.to_string(), part_ticks.to_string()),
+        ]);
+        let bytes = self.close_file(Some(run_end))?;
+        let Some((parts, header)) = &mut self.split else {
+            return Ok(());
+        };
+        parts.closed_bytes += bytes;
+        parts.index += 1;
+        parts.ticks_before_part = self.report.ticks_written;
+        let mut part_header = header_of_part(header, parts);
+        part_header.start_log_time_nanos = log_time_nanos;
+        let (writer, sync, channels) = open(&next_path, self.file_options, &part_header)?;
+        self.writer = Some(writer);
+        self.sync = sync;
+        self.channels = channels;
+        self.path = next_path;
+        Ok(())
     }
 
     fn w(&mut self) -> Result<&mut McapFile, LogError> {
@@ -446,6 +531,11 @@ impl WriterThread {
     }
 
     fn write_tick(&mut self, t: &TickRecord) -> Result<(), LogError> {
+        if let Some((parts, _)) = &mut self.split
+            && parts.due(t.log_time_nanos)
+        {
+            self.next_part(t.log_time_nanos)?;
+        }
         if self.flush_on_log_time {
             let interval_nanos = (self.flush_interval.as_nanos() as u64).max(1);
             let next = *self
@@ -520,6 +610,13 @@ impl WriterThread {
         self.report.messages_written += 1;
         Ok(())
     }
+}
+
+/// The header of the current part: the recording's, plus its `part` record.
+fn header_of_part(header: &FileHeader, parts: &Parts) -> FileHeader {
+    let mut h = header.clone();
+    h.metadata.push(parts.metadata());
+    h
 }
 
 /// The `/leg/joints` message of a tick, written into `msg`'s vectors (no allocation once they

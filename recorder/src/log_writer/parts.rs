@@ -1,0 +1,125 @@
+//! Splitting a recording into parts (`--split-secs`).
+//!
+//! Why: an MCAP writer keeps one chunk index per chunk until it writes the summary at the end
+//! (the summary is what lets a reader seek). With a chunk every 0.25 s that is ~340 bytes of
+//! memory per chunk, ~4.9 MB per hour: memory grows with the length of the run. Closing the file
+//! every `split` seconds of log time and going on in the next bounds it; each part is a complete
+//! recording (header metadata, attachments, summary, `run_end`) that opens on its own.
+//!
+//! Parts of `run.mcap` are `run-0000.mcap`, `run-0001.mcap`, … Each carries a `part` metadata
+//! record (`index`, `previous_part`); a part closed for the next one has `run_end` with
+//! `exit_reason = "split"`, `next_part` and `part_ticks`. Ticks keep their numbers across parts.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use crate::log_format::{KEY_PART_INDEX, KEY_PREVIOUS_PART, META_PART};
+
+/// The file name of part `index` of a recording asked for as `base`: `run.mcap` → `run-0003.mcap`.
+pub fn part_path(base: &Path, index: u32) -> PathBuf {
+    let stem = base
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match base.extension() {
+        Some(ext) => format!("{stem}-{index:04}.{}", ext.to_string_lossy()),
+        None => format!("{stem}-{index:04}"),
+    };
+    base.with_file_name(name)
+}
+
+/// Where the writer is in a split recording.
+pub(super) struct Parts {
+    pub base: PathBuf,
+    pub interval_nanos: u64,
+    /// The log time from which the next tick goes into a new part (set by the first tick).
+    pub next_split_log_time_nanos: Option<u64>,
+    pub index: u32,
+    /// Ticks written before this part began.
+    pub ticks_before_part: u64,
+    /// Bytes of the parts already closed.
+    pub closed_bytes: u64,
+}
+
+impl Parts {
+    pub fn new(base: &Path, interval: Duration) -> Parts {
+        Parts {
+            base: base.to_path_buf(),
+            interval_nanos: (interval.as_nanos() as u64).max(1),
+            next_split_log_time_nanos: None,
+            index: 0,
+            ticks_before_part: 0,
+            closed_bytes: 0,
+        }
+    }
+
+    pub fn current_path(&self) -> PathBuf {
+        part_path(&self.base, self.index)
+    }
+
+    /// Whether a tick at `log_time_nanos` starts the next part. Boundaries fall every interval
+    /// from the first tick; after a gap longer than the interval, one new part, not empty ones.
+    pub fn due(&mut self, log_time_nanos: u64) -> bool {
+        let next = *self
+            .next_split_log_time_nanos
+            .get_or_insert(log_time_nanos + self.interval_nanos);
+        if log_time_nanos < next {
+            return false;
+        }
+        let skipped = (log_time_nanos - next) / self.interval_nanos;
+        self.next_split_log_time_nanos = Some(next + (skipped + 1) * self.interval_nanos);
+        true
+    }
+
+    /// The `part` metadata record of the current part.
+    pub fn metadata(&self) -> (String, BTreeMap<String, String>) {
+        let previous = match self.index {
+            0 => String::new(),
+            i => file_name(&part_path(&self.base, i - 1)),
+        };
+        let map = BTreeMap::from([
+            (KEY_PART_INDEX.to_string(), self.index.to_string()),
+            (KEY_PREVIOUS_PART.to_string(), previous),
+        ]);
+        (META_PART.to_string(), map)
+    }
+}
+
+pub fn file_name(path: &Path) -> String {
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn part_names_keep_directory_and_extension() {
+        assert_eq!(
+            part_path(Path::new("/data/run.mcap"), 3),
+            Path::new("/data/run-0003.mcap")
+        );
+        assert_eq!(part_path(Path::new("run"), 12), Path::new("run-0012"));
+        assert_eq!(
+            part_path(Path::new("a.b.mcap"), 10000),
+            Path::new("a.b-10000.mcap")
+        );
+    }
+
+    #[test]
+    fn boundaries_every_interval_from_the_first_tick() {
+        let mut parts = Parts::new(Path::new("run.mcap"), Duration::from_secs(1));
+        let s = 1_000_000_000;
+        assert!(!parts.due(5 * s)); // first tick: sets the first boundary at 6 s
+        assert!(!parts.due(6 * s - 1));
+        assert!(parts.due(6 * s));
+        assert!(!parts.due(6 * s + 1));
+        // A 3.5 s gap: one new part, the next boundary on the grid after it.
+        assert!(parts.due(10 * s + s / 2));
+        assert!(!parts.due(11 * s - 1));
+        assert!(parts.due(11 * s));
+    }
+}
