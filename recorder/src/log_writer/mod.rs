@@ -246,9 +246,17 @@ fn open(
             data: std::borrow::Cow::Owned(urdf.clone().into_bytes()),
         })?;
     }
-    // The header and metadata are on disk before the first tick.
+    // The header and metadata are on disk before the first tick, and so is the file's name:
+    // after a power cut a new file's directory entry survives only if the directory was synced.
     w.flush()?;
     sync_handle.sync_data().map_err(LogError::Sync)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(LogError::Sync)?;
     Ok((w, sync_handle, channels))
 }
 
