@@ -10,6 +10,8 @@ if [[ "${CI:-}" == true ]]; then
     export CARGO_INCREMENTAL="${CARGO_INCREMENTAL:-0}"
 fi
 
+# Free disk before and after: a cold build writes ~4.5 GB to target/ (CI once ran out of disk).
+df -h . | tail -n 1 | awk '{print "== disk: " $4 " free of " $2 " before the build"}' || true
 scripts/setup.sh
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
@@ -17,3 +19,4 @@ echo "== cargo test --workspace"
 cargo test --workspace --locked
 echo "== recorder for the Pi (cross-build, tests under qemu-user)"
 scripts/cross-pi.sh
+df -h . | tail -n 1 | awk '{print "== disk: " $4 " free after the build"}' || true
