@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use crate::commands::analyze::AnalyzeArgs;
 use crate::commands::fit::FitArgs;
 use crate::commands::info::InfoArgs;
+use crate::commands::join::JoinArgs;
 use crate::commands::recover::RecoverArgs;
 use crate::commands::simulate::SimulateArgs;
 
@@ -45,6 +46,11 @@ pub enum Command {
     Info(InfoArgs),
     /// Rewrite a damaged or truncated recording as a complete file with all that could be read.
     Recover(RecoverArgs),
+    /// Join the parts of a recording split with `recorder --split-secs` into one file.
+    ///
+    /// The parts must be given in order and all of them (`run-*.mcap`); the joined file is what
+    /// an unsplit run would have written, with a `joined` record listing the parts.
+    Join(JoinArgs),
     /// Fit each joint's drive and friction parameters (R, bridge drop, Coulomb and viscous
     /// friction, rotor inertia) to a recording; write them for `--params`.
     ///

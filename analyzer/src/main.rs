@@ -54,6 +54,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Info(args)) => commands::info::run(args, stdout),
         Some(Command::Recover(args)) => commands::recover::run(args),
+        Some(Command::Join(args)) => commands::join::run(args),
         Some(Command::Fit(args)) => commands::fit::run(args, stdout),
         None => {
             if cli.analyze.input.is_none() {

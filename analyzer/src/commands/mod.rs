@@ -3,6 +3,7 @@
 pub mod analyze;
 pub mod fit;
 pub mod info;
+pub mod join;
 pub mod recover;
 pub mod simulate;
 

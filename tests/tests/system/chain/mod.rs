@@ -7,10 +7,13 @@
 //! - `fit`: `analyzer fit` recovers the sim plant's parameters within 5 % and its model predicts a
 //!   second recording ≥ 3× better than the nominal; unexcited parameters are reported, not
 //!   invented; bad input is a clear error.
+//! - `join`: `recorder --split-secs` parts joined by `analyzer join` are the unsplit recording
+//!   (messages byte for byte, metadata, attachments, report); wrong parts are named errors.
 
 mod analyze;
 mod damaged;
 mod fit;
+mod join;
 
 use std::path::Path;
 
