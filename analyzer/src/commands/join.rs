@@ -26,8 +26,6 @@ use recorder::log_format::{
 };
 
 use crate::Outcome;
-use crate::error::ReadError;
-use crate::recording::scan_records;
 
 #[derive(Debug, Args)]
 pub struct JoinArgs {
@@ -118,81 +116,67 @@ fn join(parts: &[PathBuf], out: &Path) -> Result<JoinSummary> {
         let mut schema_ids: BTreeMap<u16, u16> = BTreeMap::new();
         let mut channel_ids: BTreeMap<u16, (u16, bool)> = BTreeMap::new();
         let mut records = PartRecords::default();
-        let mut failure: Option<anyhow::Error> = None;
-        let scan = scan_records(path, &bytes, &mut |record| {
-            let result: Result<()> = (|| {
-                match record {
-                    Record::Schema { header, data } => {
-                        let id = writer.add_schema(&header.name, &header.encoding, &data)?;
-                        schema_ids.insert(header.id, id);
-                    }
-                    Record::Channel(ch) => {
-                        let schema = match ch.schema_id {
-                            0 => 0,
-                            id => *schema_ids.get(&id).unwrap_or(&0),
-                        };
-                        let id = writer.add_channel(
-                            schema,
-                            &ch.topic,
-                            &ch.message_encoding,
-                            &ch.metadata,
-                        )?;
-                        channel_ids.insert(ch.id, (id, ch.topic == TOPIC_JOINTS));
-                    }
-                    Record::Message { header, data } => {
-                        let Some(&(id, is_joints)) = channel_ids.get(&header.channel_id) else {
-                            return Ok(());
-                        };
-                        if is_joints && let Ok(msg) = LegJoints::decode(&*data) {
-                            if let Some(gap) = check_tick(path, last_tick, msg.tick)? {
-                                summary.lost.push(gap);
-                            }
-                            last_tick = Some(msg.tick);
-                            summary.ticks += 1;
+        let scan = super::scan_with(path, &bytes, |record| {
+            match record {
+                Record::Schema { header, data } => {
+                    let id = writer.add_schema(&header.name, &header.encoding, &data)?;
+                    schema_ids.insert(header.id, id);
+                }
+                Record::Channel(ch) => {
+                    let schema = match ch.schema_id {
+                        0 => 0,
+                        id => *schema_ids.get(&id).unwrap_or(&0),
+                    };
+                    let id = writer.add_channel(
+                        schema,
+                        &ch.topic,
+                        &ch.message_encoding,
+                        &ch.metadata,
+                    )?;
+                    channel_ids.insert(ch.id, (id, ch.topic == TOPIC_JOINTS));
+                }
+                Record::Message { header, data } => {
+                    let Some(&(id, is_joints)) = channel_ids.get(&header.channel_id) else {
+                        return Ok(());
+                    };
+                    if is_joints && let Ok(msg) = LegJoints::decode(&*data) {
+                        if let Some(gap) = check_tick(path, last_tick, msg.tick)? {
+                            summary.lost.push(gap);
                         }
-                        writer.write_to_known_channel(
-                            &MessageHeader {
-                                channel_id: id,
-                                ..header
-                            },
-                            &data,
-                        )?;
-                        summary.messages += 1;
+                        last_tick = Some(msg.tick);
+                        summary.ticks += 1;
                     }
-                    Record::Metadata(m) if m.name == META_PART => {
-                        records.index = m.metadata.get(KEY_PART_INDEX).cloned();
-                        records.previous = m.metadata.get(KEY_PREVIOUS_PART).cloned();
-                        check_place(parts, i, &records)?;
-                    }
-                    // Only the last part's `run_end` is the run's; it is written at the end.
-                    Record::Metadata(m) if m.name == META_RUN_END => records.run_end = Some(m),
-                    // Every part repeats the run's header records and attachments: keep the first.
-                    Record::Metadata(m) if i == 0 => writer.write_metadata(&m)?,
-                    Record::Attachment { header, data, .. } if i == 0 => {
-                        writer.attach(&mcap::Attachment {
-                            log_time: header.log_time,
-                            create_time: header.create_time,
-                            name: header.name,
-                            media_type: header.media_type,
-                            data,
-                        })?;
-                    }
-                    _ => {}
+                    writer.write_to_known_channel(
+                        &MessageHeader {
+                            channel_id: id,
+                            ..header
+                        },
+                        &data,
+                    )?;
+                    summary.messages += 1;
                 }
-                Ok(())
-            })();
-            result.map_err(|e| {
-                failure = Some(e);
-                // Stops the scan; the error itself is `failure`.
-                ReadError::NoTicks {
-                    path: path.to_owned(),
+                Record::Metadata(m) if m.name == META_PART => {
+                    records.index = m.metadata.get(KEY_PART_INDEX).cloned();
+                    records.previous = m.metadata.get(KEY_PREVIOUS_PART).cloned();
+                    check_place(parts, i, &records)?;
                 }
-            })
-        });
-        if let Some(e) = failure {
-            return Err(e);
-        }
-        let scan = scan?;
+                // Only the last part's `run_end` is the run's; it is written at the end.
+                Record::Metadata(m) if m.name == META_RUN_END => records.run_end = Some(m),
+                // Every part repeats the run's header records and attachments: keep the first.
+                Record::Metadata(m) if i == 0 => writer.write_metadata(&m)?,
+                Record::Attachment { header, data, .. } if i == 0 => {
+                    writer.attach(&mcap::Attachment {
+                        log_time: header.log_time,
+                        create_time: header.create_time,
+                        name: header.name,
+                        media_type: header.media_type,
+                        data,
+                    })?;
+                }
+                _ => {}
+            }
+            Ok(())
+        })?;
         if records.index.is_none() {
             bail!(
                 "{}: not a part of a split recording (no `{META_PART}` metadata record)",

@@ -11,8 +11,6 @@ use clap::Args;
 use mcap::records::{MessageHeader, Metadata, Record};
 
 use crate::Outcome;
-use crate::error::ReadError;
-use crate::recording::scan_records;
 
 #[derive(Debug, Args)]
 pub struct RecoverArgs {
@@ -79,9 +77,8 @@ pub fn rewrite(input: &Path, bytes: &[u8], out: &Path) -> Result<RecoverSummary>
         attachments: 0,
         lost: Vec::new(),
     };
-    let mut failure: Option<anyhow::Error> = None;
-    let scan = scan_records(input, bytes, &mut |record| {
-        let result: Result<()> = (|| {
+    let scan = super::scan_with(input, bytes, |record| {
+        let copied: Result<()> = (|| {
             match record {
                 Record::Schema { header, data } => {
                     if let std::collections::btree_map::Entry::Vacant(e) =
@@ -138,17 +135,8 @@ pub fn rewrite(input: &Path, bytes: &[u8], out: &Path) -> Result<RecoverSummary>
             }
             Ok(())
         })();
-        result.map_err(|e| {
-            failure = Some(e);
-            ReadError::NoTicks {
-                path: input.to_owned(),
-            }
-        })
-    });
-    if let Some(e) = failure {
-        return Err(e.context(format!("writing {}", out.display())));
-    }
-    let scan = scan?;
+        copied.with_context(|| format!("writing {}", out.display()))
+    })?;
     if let Some(at) = scan.truncated_at_byte {
         summary.lost.push(format!(
             "cut off at byte {at} of {}: everything after the last complete record is lost",
