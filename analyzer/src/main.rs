@@ -15,6 +15,7 @@ mod fit;
 mod mcap_out;
 mod metrics;
 mod model_params;
+mod record_copy;
 mod recording;
 mod replay;
 mod report;

@@ -26,10 +26,8 @@ use recorder::log_format::{
 };
 
 use crate::analysis::Analysis;
-use crate::error::ReadError;
-use crate::recording::{JOINTS, scan_records};
-
-type Writer = mcap::Writer<BufWriter<std::fs::File>>;
+use crate::record_copy::{self, IdMap, Writer};
+use crate::recording::JOINTS;
 
 /// What was written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -66,8 +64,7 @@ pub fn write(
         joints_channel: add_channel::<JointPrediction>(&mut writer, TOPIC_ANALYSIS_JOINTS)?,
         tf_channel: add_channel::<FrameTransforms>(&mut writer, TOPIC_ANALYSIS_TF)?,
         writer,
-        schema_ids: BTreeMap::new(),
-        channels: BTreeMap::new(),
+        ids: IdMap::default(),
         summary: McapOutSummary {
             copied_messages: 0,
             prediction_messages: 0,
@@ -75,20 +72,10 @@ pub fn write(
         },
         last_tf_row: None,
     };
-    let mut failure: Option<anyhow::Error> = None;
-    let scan = scan_records(input, &bytes, &mut |record| {
-        copy.record(record).map_err(|e| {
-            failure = Some(e);
-            // Stops the scan; the real error is `failure`.
-            ReadError::NoTicks {
-                path: input.to_owned(),
-            }
-        })
-    });
-    if let Some(e) = failure {
-        return Err(e.context(format!("writing {}", out.display())));
-    }
-    scan?;
+    record_copy::scan_with(input, &bytes, |record| {
+        copy.record(record)
+            .with_context(|| format!("writing {}", out.display()))
+    })?;
     if copy.rows.next < copy.rows.len() {
         bail!(
             "{}: {} of {} analysed ticks were not found again in the file",
@@ -181,10 +168,7 @@ struct Copier<'a> {
     rows: Rows<'a>,
     joints_channel: u16,
     tf_channel: u16,
-    /// Input schema id → output schema id.
-    schema_ids: BTreeMap<u16, u16>,
-    /// Input channel id → (output channel id, topic).
-    channels: BTreeMap<u16, (u16, String)>,
+    ids: IdMap,
     summary: McapOutSummary,
     /// The row whose predicted leg was last written.
     last_tf_row: Option<usize>,
@@ -193,49 +177,26 @@ struct Copier<'a> {
 impl Copier<'_> {
     fn record(&mut self, record: Record<'_>) -> Result<()> {
         match record {
-            Record::Schema { header, data } if !self.schema_ids.contains_key(&header.id) => {
-                let id = self
-                    .writer
-                    .add_schema(&header.name, &header.encoding, &data)?;
-                self.schema_ids.insert(header.id, id);
-            }
-            Record::Channel(ch) if !self.channels.contains_key(&ch.id) => {
-                let schema = self.schema_ids.get(&ch.schema_id).copied().unwrap_or(0);
-                let id = self.writer.add_channel(
-                    schema,
-                    &ch.topic,
-                    &ch.message_encoding,
-                    &ch.metadata,
-                )?;
-                self.channels.insert(ch.id, (id, ch.topic));
+            Record::Schema { header, data } => self.ids.schema(&mut self.writer, &header, &data)?,
+            Record::Channel(ch) => {
+                self.ids.channel(&mut self.writer, &ch)?;
             }
             Record::Message { header, data } => {
-                // A message on a channel never declared was counted as damage by the reader.
-                let Some((id, topic)) = self.channels.get(&header.channel_id).cloned() else {
+                let Some(topic) = self.ids.message(&mut self.writer, &header, &data)? else {
                     return Ok(());
                 };
-                self.writer.write_to_known_channel(
-                    &MessageHeader {
-                        channel_id: id,
-                        ..header
-                    },
-                    &data,
-                )?;
                 self.summary.copied_messages += 1;
-                match topic.as_str() {
-                    TOPIC_JOINTS => self.after_tick(header.log_time, &data)?,
-                    TOPIC_TF => self.after_tf(header.log_time)?,
-                    _ => {}
+                let (joints, tf) = (topic == TOPIC_JOINTS, topic == TOPIC_TF);
+                if joints {
+                    self.after_tick(header.log_time, &data)?;
+                } else if tf {
+                    self.after_tf(header.log_time)?;
                 }
             }
             Record::Metadata(m) => self.writer.write_metadata(&m)?,
-            Record::Attachment { header, data, .. } => self.writer.attach(&mcap::Attachment {
-                log_time: header.log_time,
-                create_time: header.create_time,
-                name: header.name,
-                media_type: header.media_type,
-                data,
-            })?,
+            Record::Attachment { header, data, .. } => {
+                record_copy::attachment(&mut self.writer, header, data)?
+            }
             _ => {}
         }
         Ok(())

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use mcap::records::{MessageHeader, Metadata, Record};
+use mcap::records::{Metadata, Record};
 use prost::Message as _;
 use recorder::log_format::{
     EXIT_REASON_SPLIT, KEY_EXIT_REASON, KEY_NEXT_PART, KEY_PART_INDEX, KEY_PART_TICKS,
@@ -26,6 +26,7 @@ use recorder::log_format::{
 };
 
 use crate::Outcome;
+use crate::record_copy::{self, IdMap};
 
 #[derive(Debug, Args)]
 pub struct JoinArgs {
@@ -62,14 +63,7 @@ pub fn run(args: &JoinArgs) -> Result<Outcome> {
         summary.ticks,
         args.out.display()
     );
-    if summary.lost.is_empty() {
-        Ok(Outcome::Complete)
-    } else {
-        for why in &summary.lost {
-            eprintln!("warning: {why}");
-        }
-        Ok(Outcome::DataLoss)
-    }
+    Ok(super::outcome_of_losses(summary.lost))
 }
 
 /// What a join wrote and what the parts had lost.
@@ -111,49 +105,29 @@ fn join(parts: &[PathBuf], out: &Path) -> Result<JoinSummary> {
     for (i, path) in parts.iter().enumerate() {
         let bytes =
             std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-        // Ids are per file: map each part's schema and channel ids to the joined file's (the
-        // writer gives identical content the same id, so the parts share one set).
-        let mut schema_ids: BTreeMap<u16, u16> = BTreeMap::new();
-        let mut channel_ids: BTreeMap<u16, (u16, bool)> = BTreeMap::new();
+        // Ids are per file; the parts declare the same schemas and channels, which the writer
+        // gives one id each.
+        let mut ids = IdMap::default();
         let mut records = PartRecords::default();
-        let scan = super::scan_with(path, &bytes, |record| {
+        let scan = record_copy::scan_with(path, &bytes, |record| {
             match record {
-                Record::Schema { header, data } => {
-                    let id = writer.add_schema(&header.name, &header.encoding, &data)?;
-                    schema_ids.insert(header.id, id);
-                }
+                Record::Schema { header, data } => ids.schema(&mut writer, &header, &data)?,
                 Record::Channel(ch) => {
-                    let schema = match ch.schema_id {
-                        0 => 0,
-                        id => *schema_ids.get(&id).unwrap_or(&0),
-                    };
-                    let id = writer.add_channel(
-                        schema,
-                        &ch.topic,
-                        &ch.message_encoding,
-                        &ch.metadata,
-                    )?;
-                    channel_ids.insert(ch.id, (id, ch.topic == TOPIC_JOINTS));
+                    ids.channel(&mut writer, &ch)?;
                 }
                 Record::Message { header, data } => {
-                    let Some(&(id, is_joints)) = channel_ids.get(&header.channel_id) else {
-                        return Ok(());
-                    };
-                    if is_joints && let Ok(msg) = LegJoints::decode(&*data) {
+                    if ids.topic(header.channel_id) == Some(TOPIC_JOINTS)
+                        && let Ok(msg) = LegJoints::decode(&*data)
+                    {
                         if let Some(gap) = check_tick(path, last_tick, msg.tick)? {
                             summary.lost.push(gap);
                         }
                         last_tick = Some(msg.tick);
                         summary.ticks += 1;
                     }
-                    writer.write_to_known_channel(
-                        &MessageHeader {
-                            channel_id: id,
-                            ..header
-                        },
-                        &data,
-                    )?;
-                    summary.messages += 1;
+                    if ids.message(&mut writer, &header, &data)?.is_some() {
+                        summary.messages += 1;
+                    }
                 }
                 Record::Metadata(m) if m.name == META_PART => {
                     records.index = m.metadata.get(KEY_PART_INDEX).cloned();
@@ -165,13 +139,7 @@ fn join(parts: &[PathBuf], out: &Path) -> Result<JoinSummary> {
                 // Every part repeats the run's header records and attachments: keep the first.
                 Record::Metadata(m) if i == 0 => writer.write_metadata(&m)?,
                 Record::Attachment { header, data, .. } if i == 0 => {
-                    writer.attach(&mcap::Attachment {
-                        log_time: header.log_time,
-                        create_time: header.create_time,
-                        name: header.name,
-                        media_type: header.media_type,
-                        data,
-                    })?;
+                    record_copy::attachment(&mut writer, header, data)?;
                 }
                 _ => {}
             }

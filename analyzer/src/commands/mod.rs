@@ -7,28 +7,15 @@ pub mod join;
 pub mod recover;
 pub mod simulate;
 
-/// Scans `bytes` record by record (as [`crate::recording::scan_records`]) with a visitor that may
-/// fail for its own reasons (writing a copy): the first such error stops the scan and is returned
-/// as it is, and damage to the input is reported in the returned scan as usual.
-pub fn scan_with(
-    path: &std::path::Path,
-    bytes: &[u8],
-    mut visit: impl FnMut(mcap::records::Record<'_>) -> anyhow::Result<()>,
-) -> anyhow::Result<crate::recording::Scan> {
-    let mut failure: Option<anyhow::Error> = None;
-    let scan = crate::recording::scan_records(path, bytes, &mut |record| {
-        visit(record).map_err(|e| {
-            failure = Some(e);
-            // Only stops the scan; the error returned is `failure`.
-            crate::error::ReadError::NoTicks {
-                path: path.to_owned(),
-            }
-        })
-    });
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(scan?),
+/// The outcome of a rewrite (`recover`, `join`) that kept all it could read: complete, or data
+/// loss with one warning line per thing lost.
+pub fn outcome_of_losses(lost: impl IntoIterator<Item = String>) -> crate::Outcome {
+    let mut outcome = crate::Outcome::Complete;
+    for why in lost {
+        eprintln!("warning: {why}");
+        outcome = crate::Outcome::DataLoss;
     }
+    outcome
 }
 
 /// `--horizon` and `--state-fit`, as `analyze` and `fit` both take them: a positive horizon and a

@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
-use mcap::records::{MessageHeader, Metadata, Record};
+use mcap::records::{Metadata, Record};
 
 use crate::Outcome;
+use crate::record_copy::{self, IdMap};
 
 #[derive(Debug, Args)]
 pub struct RecoverArgs {
@@ -41,14 +42,10 @@ pub fn run(args: &RecoverArgs) -> Result<Outcome> {
         summary.attachments,
         args.out.display()
     );
-    if summary.lost.is_empty() {
-        Ok(Outcome::Complete)
-    } else {
-        for why in &summary.lost {
-            eprintln!("warning: {}: {why}", args.input.display());
-        }
-        Ok(Outcome::DataLoss)
-    }
+    let input = args.input.display();
+    Ok(super::outcome_of_losses(
+        summary.lost.iter().map(|why| format!("{input}: {why}")),
+    ))
 }
 
 /// What a rewrite kept and lost.
@@ -68,8 +65,7 @@ pub fn rewrite(input: &Path, bytes: &[u8], out: &Path) -> Result<RecoverSummary>
         .profile("")
         .create(BufWriter::new(file))
         .with_context(|| format!("cannot start {}", out.display()))?;
-    let mut schema_ids: BTreeMap<u16, u16> = BTreeMap::new();
-    let mut channel_ids: BTreeMap<u16, u16> = BTreeMap::new();
+    let mut ids = IdMap::default();
     let mut summary = RecoverSummary {
         messages: 0,
         channels: 0,
@@ -77,58 +73,24 @@ pub fn rewrite(input: &Path, bytes: &[u8], out: &Path) -> Result<RecoverSummary>
         attachments: 0,
         lost: Vec::new(),
     };
-    let scan = super::scan_with(input, bytes, |record| {
+    let scan = record_copy::scan_with(input, bytes, |record| {
         let copied: Result<()> = (|| {
             match record {
-                Record::Schema { header, data } => {
-                    if let std::collections::btree_map::Entry::Vacant(e) =
-                        schema_ids.entry(header.id)
-                    {
-                        e.insert(writer.add_schema(&header.name, &header.encoding, &data)?);
-                    }
-                }
+                Record::Schema { header, data } => ids.schema(&mut writer, &header, &data)?,
+                // Counted once per channel, and per message written.
                 Record::Channel(ch) => {
-                    if let std::collections::btree_map::Entry::Vacant(slot) =
-                        channel_ids.entry(ch.id)
-                    {
-                        let schema = if ch.schema_id == 0 {
-                            0
-                        } else {
-                            *schema_ids.get(&ch.schema_id).unwrap_or(&0)
-                        };
-                        slot.insert(writer.add_channel(
-                            schema,
-                            &ch.topic,
-                            &ch.message_encoding,
-                            &ch.metadata,
-                        )?);
-                        summary.channels += 1;
-                    }
+                    summary.channels += usize::from(ids.channel(&mut writer, &ch)?)
                 }
                 Record::Message { header, data } => {
-                    if let Some(&id) = channel_ids.get(&header.channel_id) {
-                        writer.write_to_known_channel(
-                            &MessageHeader {
-                                channel_id: id,
-                                ..header
-                            },
-                            &data,
-                        )?;
-                        summary.messages += 1;
-                    }
+                    summary.messages +=
+                        u64::from(ids.message(&mut writer, &header, &data)?.is_some())
                 }
                 Record::Metadata(m) => {
                     writer.write_metadata(&m)?;
                     summary.metadata += 1;
                 }
                 Record::Attachment { header, data, .. } => {
-                    writer.attach(&mcap::Attachment {
-                        log_time: header.log_time,
-                        create_time: header.create_time,
-                        name: header.name,
-                        media_type: header.media_type,
-                        data,
-                    })?;
+                    record_copy::attachment(&mut writer, header, data)?;
                     summary.attachments += 1;
                 }
                 _ => {}

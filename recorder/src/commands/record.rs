@@ -405,11 +405,13 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         urdf: Some(super::urdf::urdf_for(&config, false)),
         start_log_time_nanos: backend.clock.now_nanos(),
     };
-    let log =
-        LogHandle::create(&out, writer_options, header).with_context(|| match args.split_secs {
-            Some(_) => format!("creating {}", recorder::part_path(&out, 0).display()),
-            None => format!("creating {}", out.display()),
-        })?;
+    // The file written first: `out`, or its first part.
+    let first_file = match args.split_secs {
+        Some(_) => recorder::part_path(&out, 0),
+        None => out.clone(),
+    };
+    let log = LogHandle::create(&out, writer_options, header)
+        .with_context(|| format!("creating {}", first_file.display()))?;
 
     // 4. The loop, on its own thread so a panic there becomes an error here.
     let watchdog = Watchdog::spawn(
@@ -564,12 +566,13 @@ pub fn run(args: RecordArgs) -> anyhow::Result<()> {
         }
         ExitReason::Completed | ExitReason::Stopped(_) => {
             let report = report?;
-            let written = match report.parts {
-                1 if args.split_secs.is_none() => out.display().to_string(),
-                n => format!(
-                    "{} … {} ({n} parts)",
-                    recorder::part_path(&out, 0).display(),
-                    report.last_path.display()
+            let written = match args.split_secs {
+                None => out.display().to_string(),
+                Some(_) => format!(
+                    "{} … {} ({} parts)",
+                    first_file.display(),
+                    report.last_path.display(),
+                    report.parts
                 ),
             };
             eprintln!(

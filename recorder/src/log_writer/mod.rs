@@ -24,7 +24,9 @@ use crate::log_format::{
 };
 use crate::{Heartbeat, JOINT_COUNT, LogError};
 
+mod log_time_grid;
 mod parts;
+use log_time_grid::LogTimeGrid;
 pub use parts::part_path;
 use parts::{Parts, file_name};
 
@@ -297,8 +299,9 @@ impl LogHandle {
                     transforms,
                     tf_every: options.tf_every_n_ticks,
                     flush_interval: options.flush_interval,
-                    flush_on_log_time: options.flush_on_log_time,
-                    next_flush_log_time_nanos: None,
+                    chunk_boundaries: options
+                        .flush_on_log_time
+                        .then(|| LogTimeGrid::new(options.flush_interval)),
                     report: WriterReport::default(),
                     buf: Vec::with_capacity(512),
                     joints: LegJoints::default(),
@@ -398,9 +401,8 @@ struct WriterThread {
     transforms: Option<TransformFn>,
     tf_every: u64,
     flush_interval: Duration,
-    flush_on_log_time: bool,
-    /// With `flush_on_log_time`: the log time from which the next tick starts a new chunk.
-    next_flush_log_time_nanos: Option<u64>,
+    /// With `flush_on_log_time`: a tick that crosses a boundary starts a new chunk.
+    chunk_boundaries: Option<LogTimeGrid>,
     report: WriterReport,
     buf: Vec<u8>,
     joints: LegJoints,
@@ -438,7 +440,7 @@ impl WriterThread {
                 break;
             }
             let now = Instant::now();
-            if !self.flush_on_log_time && now >= next_flush {
+            if self.chunk_boundaries.is_none() && now >= next_flush {
                 self.flush()?;
                 next_flush += self.flush_interval;
                 // After a long stall do not try to catch up with a burst of flushes.
@@ -540,24 +542,17 @@ impl WriterThread {
 
     fn write_tick(&mut self, t: &TickRecord) -> Result<(), LogError> {
         if let Some((parts, _)) = &mut self.split
-            && parts.due(t.log_time_nanos)
+            && parts.boundaries.crossed(t.log_time_nanos)
         {
             self.next_part(t.log_time_nanos)?;
         }
-        if self.flush_on_log_time {
-            let interval_nanos = (self.flush_interval.as_nanos() as u64).max(1);
-            let next = *self
-                .next_flush_log_time_nanos
-                .get_or_insert(t.log_time_nanos + interval_nanos);
-            if t.log_time_nanos >= next {
-                // Chunk closed, no fdatasync: a virtual-clock run has no power cut to survive,
-                // and an hour of virtual time would otherwise cost 14 400 syncs.
-                self.w()?.flush()?;
-                self.report.flushes += 1;
-                // After a gap longer than the interval: one new chunk, not a burst of empty ones.
-                let skipped = (t.log_time_nanos - next) / interval_nanos;
-                self.next_flush_log_time_nanos = Some(next + (skipped + 1) * interval_nanos);
-            }
+        if let Some(grid) = &mut self.chunk_boundaries
+            && grid.crossed(t.log_time_nanos)
+        {
+            // Chunk closed, no fdatasync: a virtual-clock run has no power cut to survive,
+            // and an hour of virtual time would otherwise cost 14 400 syncs.
+            self.w()?.flush()?;
+            self.report.flushes += 1;
         }
         // Reuse the message's vectors: no allocation per tick.
         let mut msg = std::mem::take(&mut self.joints);

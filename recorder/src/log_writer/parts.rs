@@ -14,6 +14,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use super::log_time_grid::LogTimeGrid;
 use crate::log_format::{KEY_PART_INDEX, KEY_PREVIOUS_PART, META_PART};
 
 /// The file name of part `index` of a recording asked for as `base`: `run.mcap` → `run-0003.mcap`.
@@ -32,9 +33,8 @@ pub fn part_path(base: &Path, index: u32) -> PathBuf {
 /// Where the writer is in a split recording.
 pub(super) struct Parts {
     pub base: PathBuf,
-    pub interval_nanos: u64,
-    /// The log time from which the next tick goes into a new part (set by the first tick).
-    pub next_split_log_time_nanos: Option<u64>,
+    /// A tick that crosses a boundary goes into a new part.
+    pub boundaries: LogTimeGrid,
     pub index: u32,
     /// Ticks written before this part began.
     pub ticks_before_part: u64,
@@ -46,8 +46,7 @@ impl Parts {
     pub fn new(base: &Path, interval: Duration) -> Parts {
         Parts {
             base: base.to_path_buf(),
-            interval_nanos: (interval.as_nanos() as u64).max(1),
-            next_split_log_time_nanos: None,
+            boundaries: LogTimeGrid::new(interval),
             index: 0,
             ticks_before_part: 0,
             closed_bytes: 0,
@@ -56,20 +55,6 @@ impl Parts {
 
     pub fn current_path(&self) -> PathBuf {
         part_path(&self.base, self.index)
-    }
-
-    /// Whether a tick at `log_time_nanos` starts the next part. Boundaries fall every interval
-    /// from the first tick; after a gap longer than the interval, one new part, not empty ones.
-    pub fn due(&mut self, log_time_nanos: u64) -> bool {
-        let next = *self
-            .next_split_log_time_nanos
-            .get_or_insert(log_time_nanos + self.interval_nanos);
-        if log_time_nanos < next {
-            return false;
-        }
-        let skipped = (log_time_nanos - next) / self.interval_nanos;
-        self.next_split_log_time_nanos = Some(next + (skipped + 1) * self.interval_nanos);
-        true
     }
 
     /// The `part` metadata record of the current part.
@@ -107,19 +92,5 @@ mod tests {
             part_path(Path::new("a.b.mcap"), 10000),
             Path::new("a.b-10000.mcap")
         );
-    }
-
-    #[test]
-    fn boundaries_every_interval_from_the_first_tick() {
-        let mut parts = Parts::new(Path::new("run.mcap"), Duration::from_secs(1));
-        let s = 1_000_000_000;
-        assert!(!parts.due(5 * s)); // first tick: sets the first boundary at 6 s
-        assert!(!parts.due(6 * s - 1));
-        assert!(parts.due(6 * s));
-        assert!(!parts.due(6 * s + 1));
-        // A 3.5 s gap: one new part, the next boundary on the grid after it.
-        assert!(parts.due(10 * s + s / 2));
-        assert!(!parts.due(11 * s - 1));
-        assert!(parts.due(11 * s));
     }
 }

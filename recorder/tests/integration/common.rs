@@ -19,6 +19,14 @@ pub fn recorder() -> Command {
     }
 }
 
+/// The recorder on the simulated leg, on the virtual clock (`--sim-fast`): as fast as it
+/// computes, and repeatable.
+pub fn sim_fast() -> Command {
+    let mut cmd = recorder();
+    cmd.args(["--backend", "sim", "--sim-fast"]);
+    cmd
+}
+
 /// A fresh directory per test.
 pub fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("recorder-test-{}-{name}", std::process::id()));

@@ -158,21 +158,13 @@ fn disk_error_mid_run_stops_the_motors() {
     // full disk, mid-run. SIGXFSZ is ignored so the write fails instead.
     // A step profile keeps the pin log (same limit) to a few lines.
     let dir = temp_dir("disk");
-    let mut cmd = recorder();
-    cmd.args([
-        "--backend",
-        "sim",
-        "--sim-fast",
-        "--profile",
-        "step",
-        "--step-time",
-        "0.01",
-    ])
-    .args(["--amplitude", "0.3", "--duration", "60"])
-    .arg("--out")
-    .arg(dir.join("run.mcap"))
-    .arg("--sim-pin-log")
-    .arg(dir.join("pins.log"));
+    let mut cmd = sim_fast();
+    cmd.args(["--profile", "step", "--step-time", "0.01"])
+        .args(["--amplitude", "0.3", "--duration", "60"])
+        .arg("--out")
+        .arg(dir.join("run.mcap"))
+        .arg("--sim-pin-log")
+        .arg(dir.join("pins.log"));
     // SAFETY: only async-signal-safe calls between fork and exec.
     unsafe {
         cmd.pre_exec(|| {

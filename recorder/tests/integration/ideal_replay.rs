@@ -47,15 +47,8 @@ fn ideal_sim_replays_to_machine_precision() {
     let dir = temp_dir("ideal");
     let out = dir.join("run.mcap");
     run_ok(
-        recorder()
-            .args([
-                "--backend",
-                "sim",
-                "--sim-fast",
-                "--sim-ideal",
-                "--profile",
-                "chirp",
-            ])
+        sim_fast()
+            .args(["--sim-ideal", "--profile", "chirp"])
             .args([
                 "--amplitude",
                 "0.5,0.4,0.3",

@@ -8,16 +8,8 @@ fn python_mcap_reader_decodes_every_message() {
     let dir = temp_dir("python");
     let out = dir.join("run.mcap");
     run_ok(
-        recorder()
-            .args([
-                "--backend",
-                "sim",
-                "--sim-fast",
-                "--profile",
-                "chirp",
-                "--amplitude",
-                "0.4",
-            ])
+        sim_fast()
+            .args(["--profile", "chirp", "--amplitude", "0.4"])
             .args(["--duration", "2", "--sim-noise-counts", "0.3"])
             .arg("--out")
             .arg(&out),

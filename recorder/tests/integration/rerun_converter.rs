@@ -18,16 +18,8 @@ fn rerun_converts_and_verifies_with_transforms() {
     let mcap = dir.join("run.mcap");
     let rrd = dir.join("run.rrd");
     run_ok(
-        recorder()
-            .args([
-                "--backend",
-                "sim",
-                "--sim-fast",
-                "--profile",
-                "sine",
-                "--duration",
-                "1",
-            ])
+        sim_fast()
+            .args(["--profile", "sine", "--duration", "1"])
             .arg("--out")
             .arg(&mcap),
     );

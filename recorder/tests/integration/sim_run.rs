@@ -12,8 +12,8 @@ fn sim_run_writes_every_channel_metadata_and_attachment() {
     let out = dir.join("run.mcap");
     let pins = dir.join("pins.log");
     let res = run_ok(
-        recorder()
-            .args(["--backend", "sim", "--sim-fast", "--profile", "sine"])
+        sim_fast()
+            .args(["--profile", "sine"])
             .args([
                 "--amplitude",
                 "0.4,0.3,0.2",
@@ -143,16 +143,8 @@ fn seeded_sim_runs_repeat_and_seeds_differ() {
     let run = |name: &str, seed: &str| {
         let out = dir.join(name);
         run_ok(
-            recorder()
-                .args([
-                    "--backend",
-                    "sim",
-                    "--sim-fast",
-                    "--profile",
-                    "chirp",
-                    "--amplitude",
-                    "0.5",
-                ])
+            sim_fast()
+                .args(["--profile", "chirp", "--amplitude", "0.5"])
                 .args([
                     "--duration",
                     "0.5",
@@ -185,16 +177,8 @@ fn dry_run_keeps_outputs_off_but_logs_encoders() {
     let out = dir.join("run.mcap");
     let pins = dir.join("pins.log");
     run_ok(
-        recorder()
-            .args([
-                "--backend",
-                "sim",
-                "--sim-fast",
-                "--profile",
-                "square",
-                "--amplitude",
-                "0.5",
-            ])
+        sim_fast()
+            .args(["--profile", "square", "--amplitude", "0.5"])
             .args(["--duration", "0.4", "--dry-run"])
             .arg("--out")
             .arg(&out)
@@ -216,16 +200,8 @@ fn max_duty_can_only_lower_the_limit() {
     let run = |max: &str| {
         let out = dir.join(format!("{max}.mcap"));
         run_ok(
-            recorder()
-                .args([
-                    "--backend",
-                    "sim",
-                    "--sim-fast",
-                    "--profile",
-                    "square",
-                    "--amplitude",
-                    "1",
-                ])
+            sim_fast()
+                .args(["--profile", "square", "--amplitude", "1"])
                 .args(["--duration", "0.2", "--max-duty", max])
                 .arg("--out")
                 .arg(&out),
@@ -262,16 +238,8 @@ fn hold_reaches_the_target_angles() {
     let dir = temp_dir("hold");
     let out = dir.join("run.mcap");
     run_ok(
-        recorder()
-            .args([
-                "--backend",
-                "sim",
-                "--sim-fast",
-                "--hold",
-                "0.2,0.5,-0.4",
-                "--duration",
-                "4",
-            ])
+        sim_fast()
+            .args(["--hold", "0.2,0.5,-0.4", "--duration", "4"])
             .arg("--out")
             .arg(&out),
     );
@@ -291,11 +259,8 @@ fn rate_option_changes_the_tick_period() {
     let dir = temp_dir("rate");
     let out = dir.join("run.mcap");
     run_ok(
-        recorder()
+        sim_fast()
             .args([
-                "--backend",
-                "sim",
-                "--sim-fast",
                 "--rate",
                 "1000",
                 "--duration",
@@ -330,17 +295,8 @@ fn csv_profile_is_followed() {
     .unwrap();
     let out = dir.join("run.mcap");
     run_ok(
-        recorder()
-            .args([
-                "--backend",
-                "sim",
-                "--sim-fast",
-                "--sim-jitter-us",
-                "0",
-                "--duration",
-                "0.3",
-                "--profile",
-            ])
+        sim_fast()
+            .args(["--sim-jitter-us", "0", "--duration", "0.3", "--profile"])
             .arg(format!("csv:{}", csv.display()))
             .arg("--out")
             .arg(&out),

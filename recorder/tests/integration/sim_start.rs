@@ -16,8 +16,8 @@ fn the_sim_leg_starts_at_the_given_pose_and_falls_from_it() {
     let out = dir.join("drop.mcap");
     let q0 = [0.0, std::f64::consts::FRAC_PI_2, 0.0];
     run_ok(
-        recorder()
-            .args(["--backend", "sim", "--sim-fast", "--profile", "zero"])
+        sim_fast()
+            .args(["--profile", "zero"])
             .args([
                 "--duration",
                 "1",
@@ -67,9 +67,9 @@ fn a_fixed_virtual_start_repeats_byte_for_byte() {
         std::fs::create_dir_all(&sub_dir).unwrap();
         // Same relative --out in two folders: the stored command line is the same too.
         run_ok(
-            recorder()
+            sim_fast()
                 .current_dir(&sub_dir)
-                .args(["--backend", "sim", "--sim-fast", "--profile", "chirp"])
+                .args(["--profile", "chirp"])
                 .args(["--duration", "1", "--sim-noise-counts", "0.5"])
                 .args(["--sim-start-unix-nanos", &START_UNIX_NANOS.to_string()])
                 .args(["--out", "run.mcap"]),
@@ -142,8 +142,8 @@ fn a_fixed_start_needs_the_virtual_clock_and_a_start_pose_the_sim() {
     let err = String::from_utf8_lossy(&res.stderr);
     assert!(err.contains("--sim-fast"), "{err}");
 
-    let res = recorder()
-        .args(["--backend", "sim", "--sim-fast", "--duration", "0.1"])
+    let res = sim_fast()
+        .args(["--duration", "0.1"])
         .args(["--sim-initial-q", "0,1"])
         .arg("--out")
         .arg(&out)

@@ -81,8 +81,8 @@ fn check_parts(files: &[PathBuf], split_nanos: u64, total_ticks: u64) -> Vec<Log
 fn a_split_run_is_complete_parts_holding_every_tick_once() {
     let dir = temp_dir("split");
     let out = run_ok(
-        recorder()
-            .args(["--backend", "sim", "--sim-fast", "--profile", "sine"])
+        sim_fast()
+            .args(["--profile", "sine"])
             .args(["--duration", "3", "--rate", "500", "--split-secs", "1"])
             .arg("--out")
             .arg(dir.join("run.mcap")),
@@ -128,8 +128,8 @@ fn a_split_real_time_run_splits_on_the_clock() {
 #[test]
 fn a_split_shorter_than_the_flush_interval_is_refused_before_any_file() {
     let dir = temp_dir("split-bad");
-    let out = recorder()
-        .args(["--backend", "sim", "--sim-fast", "--duration", "1"])
+    let out = sim_fast()
+        .args(["--duration", "1"])
         .args(["--split-secs", "0.1", "--out"])
         .arg(dir.join("run.mcap"))
         .output()

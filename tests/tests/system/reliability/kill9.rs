@@ -76,14 +76,7 @@ fn kill_9_at_random_moments_loses_at_most_the_flush_interval() {
         };
         let file = dir.join(format!("run-{trial}.mcap"));
         let mut child = recorder()
-            .args([
-                "--profile",
-                "sine",
-                "--amplitude",
-                "0.4",
-                "--frequency",
-                "3",
-            ])
+            .args(super::MOVING_PROFILE)
             .arg("--config")
             .arg(&config)
             .arg("--out")

@@ -34,6 +34,16 @@ pub fn recorder() -> Command {
     cmd
 }
 
+/// A profile that keeps every motor moving (so "motors off" afterwards means something).
+pub const MOVING_PROFILE: [&str; 6] = [
+    "--profile",
+    "sine",
+    "--amplitude",
+    "0.4",
+    "--frequency",
+    "3",
+];
+
 /// The analyzer with `args`.
 pub fn analyzer(args: &[&str]) -> Output {
     Command::new(workspace_bin("analyzer"))

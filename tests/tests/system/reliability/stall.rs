@@ -30,14 +30,7 @@ fn a_blocked_encoder_read_trips_the_watchdog_within_its_timeout_and_the_recorder
     let pins = dir.join("pins.log");
     let file = dir.join("run.mcap");
     let mut child = recorder()
-        .args([
-            "--profile",
-            "sine",
-            "--amplitude",
-            "0.4",
-            "--frequency",
-            "3",
-        ])
+        .args(super::MOVING_PROFILE)
         .args(["--sim-stall-after-secs", &STALL_AFTER_SECS.to_string()])
         .arg("--config")
         .arg(test_config(&dir))
