@@ -1,11 +1,13 @@
 //! A recording in the form the replay takes, built once for `analyzer RUN.mcap` and for
 //! `analyzer fit`: times in seconds from the first sample, duty per tick, measured angles from the
-//! counts with the file's calibration, and the longest integration step (the recorder's sim leg
+//! counts with the file's calibration (the angle each count stands for at its sample time:
+//! `minibot_log::sampled_angles_rad`), and the longest integration step (the recorder's sim leg
 //! sub-steps a hold longer than four loop periods, a stall; so does the replay).
 
 use anyhow::{Context, Result};
 use minibot_log::{
     CalibrationRecord, JOINT_COUNT, META_CALIBRATION, META_RECORDER, RecorderRecord, Recording,
+    sampled_angles_rad,
 };
 
 use crate::replay::ReplayInput;
@@ -44,7 +46,11 @@ impl ReplayData {
             sample_times_secs: std::array::from_fn(|j| secs(&ticks.sample_time_nanos[j], t0)),
             duty: ticks.duty.clone(),
             measured_q_rad: std::array::from_fn(|j| {
-                angles(&ticks.counts[j], calibration.joints[j].counts_per_rad)
+                sampled_angles_rad(
+                    &ticks.counts[j],
+                    |k| ticks.sample_time_nanos[j][k] != ticks.log_time_nanos[k],
+                    calibration.joints[j].counts_per_rad,
+                )
             }),
             loop_rate_hz: recorder.loop_rate_hz,
             joint_names: calibration.joints.map(|c| c.name),
@@ -59,12 +65,18 @@ impl ReplayData {
         let (recorder, calibration) = records(rec)?;
         let mut ticks = std::mem::take(&mut rec.ticks);
         let t0 = ticks.log_time_nanos[0];
-        let sample_times_secs =
-            std::array::from_fn(|j| secs(&std::mem::take(&mut ticks.sample_time_nanos[j]), t0));
+        // The angles first: whether an edge came in a tick is in the sample times.
         let measured_q_rad = std::array::from_fn(|j| {
             let counts = std::mem::take(&mut ticks.counts[j]);
-            angles(&counts, calibration.joints[j].counts_per_rad)
+            let (sample, log) = (&ticks.sample_time_nanos[j], &ticks.log_time_nanos);
+            sampled_angles_rad(
+                &counts,
+                |k| sample[k] != log[k],
+                calibration.joints[j].counts_per_rad,
+            )
         });
+        let sample_times_secs =
+            std::array::from_fn(|j| secs(&std::mem::take(&mut ticks.sample_time_nanos[j]), t0));
         let duty = std::mem::take(&mut ticks.duty);
         let log_time_nanos = std::mem::take(&mut ticks.log_time_nanos);
         drop(ticks);
@@ -144,9 +156,4 @@ fn secs(nanos: &[i64], t0_nanos: i64) -> Vec<f64> {
         .iter()
         .map(|&t| (t - t0_nanos) as f64 * 1e-9)
         .collect()
-}
-
-/// Angles from counts, rad.
-fn angles(counts: &[i64], counts_per_rad: f64) -> Vec<f64> {
-    counts.iter().map(|&c| c as f64 / counts_per_rad).collect()
 }

@@ -31,6 +31,7 @@ mod metadata;
 mod names;
 mod reader;
 mod robot_description;
+mod sampled_angle;
 mod topics;
 mod urdf;
 mod writer;
@@ -53,6 +54,7 @@ pub use reader::{
     Recording, Scan, Ticks, scan_records,
 };
 pub use robot_description::*;
+pub use sampled_angle::sampled_angles_rad;
 pub use topics::*;
 pub use urdf::{ATTACHMENT_URDF, ATTACHMENT_URDF_MEDIA_TYPE, leg_urdf, robot_urdf};
 pub use writer::{
