@@ -3,10 +3,10 @@
 
     python3 tests/plant/test_fit.py            # plain: every test_* here, exit 1 on a failure
 
-Two recordings of one command set (30 s `--profile sysid --amplitude 0.5` to fit, 20 s
+Two recordings of one command set (30 s `--profile sysid --amplitude 0.4` to fit, 20 s
 `--profile sysid --amplitude 0.35 --frequency 0.4` to score, both off the hard stops) are re-run
 on a MuJoCo plant draw (mujoco_leg.py) and fitted with the plant's masses given, the level chosen
-by validation on the second recording and the delay estimated. The same is done on the
+by validation on the second recording and the delay estimated (the default). The same is done on the
 recorder's own sim leg (the tool on its own plant). Checked:
 
 - the plant's second-recording k-step RMSE (0.5 s ahead, all joints) within 2× of the sim's;
@@ -37,7 +37,9 @@ WORK = Path(os.environ.get("PLANT_FIT_WORK") or tempfile.mkdtemp(prefix="plant-f
 # The recorder's sim leg as a real leg would be: sticking, 0.79 ms late (the MuJoCo plant
 # re-runs the same duties with its own friction and delay).
 SIM_LEG = ["--sim-friction", "stiction", "--sim-delay-s", "0.0007925434041564705"]
-FIT_ARGS = ["--profile", "sysid", "--amplitude", "0.5", "--duration", "30", "--seed", "5",
+# The sysid profile at its default amplitude, 0.4: at 0.5 two of four plant draws touched a hard
+# stop (the recorder's soft limits protect the sim leg it ran on, not the plant re-running it).
+FIT_ARGS = ["--profile", "sysid", "--amplitude", "0.4", "--duration", "30", "--seed", "5",
             *SIM_LEG]
 SCORE_ARGS = ["--profile", "sysid", "--amplitude", "0.35", "--frequency", "0.4",
               "--duration", "20", "--seed", "5", *SIM_LEG]
@@ -61,9 +63,15 @@ def record(name, args):
 
 
 def plant(src, name, *args):
+    """`src`'s duties re-run on a MuJoCo plant drawn with `args`. The fit's model has no hard
+    stops, so a file whose plant touched one is not one to fit or score: refused here, so a
+    change of profile or plant cannot turn a check into a fit of the stops."""
     out = WORK / f"{name}.mcap"
     if not out.exists():
         run(sys.executable, HERE / "mujoco_leg.py", src, out, "--quiet", *args)
+    t = truth(out)
+    contact = [float(t[f"joint{j}.stop_contact_s"]) for j in range(3)]
+    assert max(contact) == 0.0, f"{out}: the plant was against a hard stop for {contact} s"
     return out
 
 
@@ -84,7 +92,7 @@ def fit(fit_file, score_file, name):
                                           for k in ("m1_kg", "m2_kg", "m3_kg")))
     params = WORK / f"{name}.params.toml"
     result = json.loads(run(ANALYZER, "fit", fit_file, "--validate", score_file,
-                            "--friction", "auto", "--delay",
+                            "--friction", "auto",
                             "--params", masses, "--out", params, "--json"))
     report = json.loads(run(ANALYZER, score_file, "--params", params, "--no-rerun", "--json"))
     joints = report["k_step"]["joints"].values()

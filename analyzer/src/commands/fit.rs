@@ -53,9 +53,9 @@ pub struct FitArgs {
 
     /// The friction model: `auto` fits every level of the ladder (coulomb_viscous, stribeck,
     /// stiction) and keeps the simplest whose validation error is within --level-tolerance of
-    /// the best; a level's name fits that one alone. Default coulomb_viscous: on the sim leg
-    /// the ladder's extra parameters still cost the drive parameters' identifiability
-    /// (docs/sysid.md).
+    /// the best; a level's name fits that one alone. Default coulomb_viscous: on a recording
+    /// with no command the ladder still picks `stribeck` and calls a rotor inertia identified
+    /// that is 6 % off (docs/sysid.md); give `auto` for a real leg's sysid recording.
     #[arg(long, value_name = "LEVEL", default_value = "coulomb_viscous", value_parser = parse_friction)]
     pub friction: FrictionChoice,
 
@@ -74,11 +74,10 @@ pub struct FitArgs {
     #[arg(long, value_name = "FRACTION", default_value_t = LadderOptions::default().tolerance)]
     pub level_tolerance: f64,
 
-    /// Estimate the actuation delay `delay_s` too (else it keeps its starting value, the file's
-    /// or --params'). Off by default: at 500 Hz with 2 mrad counts the k-step error does not
-    /// pin a sub-millisecond delay yet (docs/sysid.md).
+    /// Keep the actuation delay `delay_s` at its starting value (the file's or --params')
+    /// instead of estimating it with the other parameters (docs/sysid.md).
     #[arg(long)]
-    pub delay: bool,
+    pub no_delay: bool,
 
     /// Restart interval of the k-step prediction that is fitted, s.
     #[arg(long, value_name = "SECS", default_value_t = FitOptions::default().horizon_secs)]
@@ -95,6 +94,11 @@ pub struct FitArgs {
     /// Largest relative standard error of a parameter reported as identifiable.
     #[arg(long, value_name = "FRACTION", default_value_t = FitOptions::default().solver.identifiable_rel_std)]
     pub max_rel_std: f64,
+
+    /// Levenberg-Marquardt iterations per friction level (each one a Jacobian: one replay per
+    /// parameter, two at `stiction`).
+    #[arg(long, value_name = "N", default_value_t = FitOptions::default().solver.max_iterations)]
+    pub max_iterations: usize,
 
     /// Print the estimates as JSON instead of a table.
     #[arg(long)]
@@ -170,7 +174,7 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
         fit: FitOptions {
             horizon_secs: args.horizon,
             state_fit_secs: args.state_fit,
-            delay: args.delay,
+            delay: !args.no_delay,
             ..FitOptions::default()
         },
         levels: match args.friction {
@@ -181,6 +185,7 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
         tolerance: args.level_tolerance,
     };
     options.fit.solver.identifiable_rel_std = args.max_rel_std;
+    options.fit.solver.max_iterations = args.max_iterations;
     if args.params.is_none() {
         // One torque scale is not observable from duty and angle; the masses fix it (docs/sysid.md).
         eprintln!(
