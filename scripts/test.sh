@@ -27,6 +27,8 @@ echo "== cargo test --workspace"
 cargo test --workspace --locked
 echo "== tests/plant: the MuJoCo plant's own validation (uses target/debug/recorder)"
 python3 tests/plant/test_plant.py
+echo "== tests/plant: analyzer fit against MuJoCo plant draws (issue 13's criteria; 10-20 CPU-minutes)"
+python3 tests/plant/test_fit.py
 echo "== recorder for the Pi (cross-build, tests under qemu-user)"
 scripts/cross-pi.sh
 df -h . | tail -n 1 | awk '{print "== disk: " $4 " free after the build"}' || true
