@@ -1,11 +1,16 @@
 //! What each part of a recording costs on disk, per tick: the recording re-encoded with the
 //! recorder's writer settings and its own chunk boundaries (from the summary's chunk indexes),
 //! once as it is (which must give the file's size back, the check that the method is sound) and
-//! once per variant — without one `/leg/joints` field, sequence numbers 0, `/tf` at half rate or
-//! none, no `/leg/loop`, no message indexes, other zstd levels, chunks of two or four flush
-//! intervals, and the fields another engineer will add (a per-joint "soft limit acted" bitmask on
-//! `/leg/joints`, `out_of_order_events` per joint on `/leg/loop`). A field's cost is the size
-//! as recorded minus the size without it.
+//! once per variant — without one `/leg/joints` field, sequence numbers counted (as before they
+//! were 0), `/tf` at twice the rate (the old 50 Hz), half or none, no `/leg/loop`, no message
+//! indexes, other zstd levels, chunks of two or four flush intervals, and the fields another
+//! engineer will add (a per-joint "soft limit acted" bitmask on `/leg/joints`,
+//! `out_of_order_events` per joint on `/leg/loop`). A field's cost is the size as recorded minus
+//! the size without it.
+//!
+//! Then the writer's CPU per zstd level: the file's messages written again through
+//! `minibot_log::create_writer` with its chunk boundaries, the writing thread's CPU time (median
+//! of 5) per second of recording — what the recorder's writer thread spends on MCAP and zstd.
 //!
 //! Bytes per tick count everything that grows with the recording: chunks (records, compressed),
 //! message indexes (16 B per message, uncompressed) and the summary's chunk index per chunk;
@@ -16,12 +21,19 @@
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::Cursor;
+use std::time::Duration;
 
 use mcap::records::{MessageHeader, Metadata};
 use minibot_log::{
     LegJoints, MCAP_PROFILE, META_RUN_END, Recording, TOPIC_JOINTS, TOPIC_LOOP, TOPIC_TF,
 };
 use prost::Message as _;
+use recorder::Config;
+
+/// The recorder's zstd level (its config's default): what "as recorded" is re-encoded with.
+fn recorder_level() -> u32 {
+    Config::default().zstd_level
+}
 
 /// How one re-encoding differs from the file.
 #[derive(Clone)]
@@ -31,7 +43,7 @@ struct Variant {
     indexes: bool,
     /// Original chunks per written chunk.
     merge_chunks: usize,
-    sequence_zero: bool,
+    sequence: Sequence,
     /// Edits each `/leg/joints` message (decoded with prost, encoded again).
     joints: Option<fn(&mut LegJoints)>,
     /// Extra bytes (unknown fields) after tick `k`'s message.
@@ -39,6 +51,8 @@ struct Variant {
     loop_extra: Option<&'static [u8]>,
     /// Keeps the n-th `/tf` message.
     keep_tf: fn(u64) -> bool,
+    /// Adds a `/tf` message (from its `q_rad`) after the joints message of these ticks.
+    add_tf: Option<fn(u64) -> bool>,
     keep_loop: bool,
 }
 
@@ -46,17 +60,28 @@ impl Variant {
     fn new(name: &'static str) -> Variant {
         Variant {
             name,
-            level: 0,
+            level: recorder_level(),
             indexes: true,
             merge_chunks: 1,
-            sequence_zero: false,
+            sequence: Sequence::AsRecorded,
             joints: None,
             joints_extra: None,
             loop_extra: None,
             keep_tf: |_| true,
+            add_tf: None,
             keep_loop: true,
         }
     }
+}
+
+/// What a re-encoding writes in each message's `sequence`.
+#[derive(Clone, Copy, PartialEq)]
+enum Sequence {
+    AsRecorded,
+    /// One counter over all messages, from 0 (the recorder before it wrote 0).
+    Counter,
+    /// Counted per channel, from 0.
+    PerChannel,
 }
 
 /// Bytes of a file by kind of top-level record.
@@ -137,6 +162,19 @@ fn encode(v: &Variant, original: &[u8], rec: &Recording) -> Vec<u8> {
         .unwrap();
     }
     let mut tf_seen = 0u64;
+    let mut per_channel: BTreeMap<u16, u32> = BTreeMap::new();
+    let mut counter = 0u32;
+    let leg = Config::default().nominal_leg();
+    let tf_channel = ids
+        .iter()
+        .find(|(_, (_, t))| t == TOPIC_TF)
+        .map(|(_, (c, _))| *c);
+    let mut extra_tf: Option<(u64, Vec<u8>)> = None;
+    let cpr: [f64; 3] = std::array::from_fn(|j| {
+        rec.metadata["calibration"][&format!("joint{j}.counts_per_rad")]
+            .parse()
+            .unwrap()
+    });
     let mut buf = Vec::new();
     for (i, index) in summary.chunk_indexes.iter().enumerate() {
         for message in summary.stream_chunk(original, index).unwrap() {
@@ -152,6 +190,16 @@ fn encode(v: &Variant, original: &[u8], rec: &Recording) -> Vec<u8> {
                     msg.encode(&mut buf).unwrap();
                     if let Some(extra) = v.joints_extra {
                         buf.extend(extra(msg.tick));
+                    }
+                    if let Some(add) = v.add_tf
+                        && add(msg.tick)
+                    {
+                        // The recorder's angles: counts over the calibration (q_rad is a float).
+                        let q: [f64; 3] = std::array::from_fn(|j| msg.counts[j] as f64 / cpr[j]);
+                        let tf = minibot_log::leg_transforms(&leg, m.log_time, &q);
+                        let mut data = Vec::new();
+                        foxglove::Encode::encode(&tf, &mut data).unwrap();
+                        extra_tf = Some((m.log_time, data));
                     }
                     &buf
                 }
@@ -173,11 +221,31 @@ fn encode(v: &Variant, original: &[u8], rec: &Recording) -> Vec<u8> {
             };
             let header = MessageHeader {
                 channel_id: *cid,
-                sequence: if v.sequence_zero { 0 } else { m.sequence },
+                sequence: match v.sequence {
+                    Sequence::AsRecorded => m.sequence,
+                    Sequence::Counter => {
+                        counter += 1;
+                        counter - 1
+                    }
+                    Sequence::PerChannel => {
+                        let n = per_channel.entry(*cid).or_default();
+                        *n += 1;
+                        *n - 1
+                    }
+                },
                 log_time: m.log_time,
                 publish_time: m.publish_time,
             };
             w.write_to_known_channel(&header, data).unwrap();
+            if let Some((log_time, tf)) = extra_tf.take() {
+                let header = MessageHeader {
+                    channel_id: tf_channel.expect("a /tf channel"),
+                    log_time,
+                    publish_time: log_time,
+                    ..header
+                };
+                w.write_to_known_channel(&header, &tf).unwrap();
+            }
         }
         if (i + 1) % v.merge_chunks == 0 {
             w.flush().unwrap();
@@ -254,8 +322,17 @@ fn main() {
     variants.push(field("without q_rad", |m| m.q_rad.clear()));
     variants.push(field("without lateness_micros", |m| m.lateness_micros = 0));
     variants.push(Variant {
-        sequence_zero: true,
-        ..Variant::new("message sequence 0")
+        sequence: Sequence::Counter,
+        ..Variant::new("message sequence counted (as before)")
+    });
+    variants.push(Variant {
+        sequence: Sequence::PerChannel,
+        ..Variant::new("message sequence counted per channel")
+    });
+    variants.push(Variant {
+        // The ticks halfway between two of the recorded 25 Hz ones.
+        add_tf: Some(|k| k % 20 == 10),
+        ..Variant::new("/tf at twice the rate (50 Hz, as before)")
     });
     variants.push(Variant {
         keep_tf: |n| n % 2 == 0,
@@ -275,16 +352,25 @@ fn main() {
     });
     for (name, level) in [
         ("zstd level 1", 1),
-        ("zstd level 6", 6),
+        ("zstd level 3 (zstd's default, as before)", 3),
         ("zstd level 9", 9),
         ("zstd level 15", 15),
+        ("zstd level 16", 16),
+        ("zstd level 18", 18),
         ("zstd level 19", 19),
+        ("zstd level 22", 22),
     ] {
         variants.push(Variant {
             level,
             ..Variant::new(name)
         });
     }
+    variants.push(Variant {
+        level: 3,
+        sequence: Sequence::Counter,
+        add_tf: Some(|k| k % 20 == 10),
+        ..Variant::new("all three as before (zstd 3, sequence counted, /tf 50 Hz)")
+    });
     variants.push(Variant {
         merge_chunks: 2,
         ..Variant::new("chunks of 2 flush intervals")
@@ -334,6 +420,95 @@ fn main() {
             per(b.chunk_indexes),
             b.fixed,
             per(b.growing()) - per(base.growing())
+        );
+    }
+    writer_cpu(&original, &rec);
+}
+
+/// CPU time of the calling thread (the writer thread's own cost, whatever else the machine runs).
+fn thread_cpu() -> Duration {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid timespec to fill, a clock every Linux has.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+/// The writer's CPU per second of recording at each zstd level: the file's messages (as recorded)
+/// through `minibot_log::create_writer`, one chunk per recorded chunk, median of 5 runs.
+fn writer_cpu(original: &[u8], rec: &Recording) {
+    let summary = mcap::Summary::read(original).unwrap().expect("a summary");
+    let mut channels: Vec<_> = summary.channels.values().cloned().collect();
+    channels.sort_by_key(|c| c.id);
+    let chunks: Vec<Vec<(MessageHeader, Vec<u8>)>> = summary
+        .chunk_indexes
+        .iter()
+        .map(|index| {
+            summary
+                .stream_chunk(original, index)
+                .unwrap()
+                .map(|m| {
+                    let m = m.unwrap();
+                    let header = MessageHeader {
+                        channel_id: m.channel.id,
+                        sequence: m.sequence,
+                        log_time: m.log_time,
+                        publish_time: m.publish_time,
+                    };
+                    (header, m.data.into_owned())
+                })
+                .collect()
+        })
+        .collect();
+    let t = &rec.ticks.log_time_nanos;
+    let secs = (t[t.len() - 1] - t[0]) as f64 * 1e-9;
+    let run = |level: u32| -> (Duration, usize) {
+        let mut sink = Cursor::new(Vec::with_capacity(original.len()));
+        let start = thread_cpu();
+        let setup = minibot_log::WriterSetup {
+            compression_level: level,
+            chunk_size_bytes: None,
+            ..minibot_log::WriterSetup::new("bytes_per_tick")
+        };
+        let mut w = minibot_log::create_writer(&mut sink, &setup).unwrap();
+        for ch in &channels {
+            let schema = ch.schema.as_ref().unwrap();
+            let sid = w
+                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .unwrap();
+            w.add_channel_with_id(ch.id, sid, &ch.topic, &ch.message_encoding, &ch.metadata)
+                .unwrap();
+        }
+        for chunk in &chunks {
+            for (header, data) in chunk {
+                w.write_to_known_channel(header, data).unwrap();
+            }
+            w.flush().unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        (thread_cpu() - start, sink.into_inner().len())
+    };
+    println!(
+        "\nthe writer's CPU per second of recording ({secs:.1} s, {} chunks; MCAP + zstd, median \
+         of 5, this thread's CPU time)\n\n| zstd level | ms CPU per s | vs level 3 | file B |\n|---|---|---|---|",
+        chunks.len()
+    );
+    let median = |level| {
+        let mut runs: Vec<(Duration, usize)> = (0..5).map(|_| run(level)).collect();
+        runs.sort();
+        runs[2]
+    };
+    let (base, _) = median(3);
+    for level in [1, 3, 9, 16, 18, 19, 22] {
+        let (cpu, bytes) = median(level);
+        println!(
+            "| {level} | {:.2} | {:.2}× | {bytes} |",
+            cpu.as_secs_f64() * 1e3 / secs,
+            cpu.as_secs_f64() / base.as_secs_f64()
         );
     }
 }

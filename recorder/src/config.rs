@@ -31,9 +31,18 @@ pub struct Config {
     /// How often the MCAP chunk is closed and fdatasync'd: the most a power cut loses.
     #[serde(default = "default_flush_interval_secs")]
     pub flush_interval_secs: f64,
-    /// Rate of the 3D leg transforms (`/tf`); 0 means every tick.
+    /// Rate of the 3D leg transforms (`/tf`); 0 means every tick. Default 25 Hz: Foxglove's 3D
+    /// panel interpolates between two transforms (and holds the last one while playing), the
+    /// analyzer draws its 3D leg at this rate; 50 Hz would cost 4 B per tick more on disk.
     #[serde(default = "default_viz_rate_hz")]
     pub viz_rate_hz: f64,
+    /// zstd level of the log's chunks, 1..=22. Default 19: 4 B per tick less than zstd's
+    /// default 3 at 500 Hz, for ~8 ms of the writer thread's CPU per second of recording on a
+    /// 2.6 GHz x86 core (~0.15 s/s on a Pi Zero 2 W's Cortex-A53, estimated) and a 0.6 MB zstd
+    /// context (docs/recorder.md, "Bytes per tick"). Lower it on a Pi that is short of CPU
+    /// (9: +3.6 B per tick, a sixth of the CPU).
+    #[serde(default = "default_zstd_level")]
+    pub zstd_level: u32,
     /// Loop stall time after which the watchdog stops the motors.
     #[serde(default = "default_watchdog_timeout_secs")]
     pub watchdog_timeout_secs: f64,
@@ -318,7 +327,10 @@ fn default_flush_interval_secs() -> f64 {
     0.25
 }
 fn default_viz_rate_hz() -> f64 {
-    50.0
+    25.0
+}
+fn default_zstd_level() -> u32 {
+    19
 }
 fn default_watchdog_timeout_secs() -> f64 {
     0.1
@@ -488,6 +500,7 @@ impl Default for Config {
             duty_limit: default_duty_limit(),
             flush_interval_secs: default_flush_interval_secs(),
             viz_rate_hz: default_viz_rate_hz(),
+            zstd_level: default_zstd_level(),
             watchdog_timeout_secs: default_watchdog_timeout_secs(),
             output_dir: default_output_dir(),
             event_buffer_size: default_event_buffer_size(),

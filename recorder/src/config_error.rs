@@ -77,6 +77,13 @@ pub enum ConfigError {
         value: usize,
         max: usize,
     },
+    #[error("`{key}` = {value} is not a zstd level ({min}..={max})")]
+    ZstdLevel {
+        key: String,
+        value: u32,
+        min: u32,
+        max: u32,
+    },
     #[error("`{key}` must not be empty")]
     Empty { key: String },
     #[error("`{key}`: {source}")]

@@ -8,6 +8,10 @@ use crate::{Config, ConfigError, JOINT_COUNT};
 /// Highest loop rate the recorder supports (the 1 kHz ceiling).
 pub const MAX_LOOP_RATE_HZ: f64 = 1000.0;
 
+/// zstd's levels (`zstd_level`; its negative "fast" levels are not offered).
+pub const MIN_ZSTD_LEVEL: u32 = 1;
+pub const MAX_ZSTD_LEVEL: u32 = 22;
+
 /// Highest SCHED_FIFO priority Linux has.
 pub const MAX_RT_PRIORITY: u8 = 99;
 
@@ -45,6 +49,14 @@ impl Config {
         positive("flush_interval_secs", self.flush_interval_secs)?;
         positive("watchdog_timeout_secs", self.watchdog_timeout_secs)?;
         non_negative("viz_rate_hz", self.viz_rate_hz)?;
+        if !(MIN_ZSTD_LEVEL..=MAX_ZSTD_LEVEL).contains(&self.zstd_level) {
+            return Err(ConfigError::ZstdLevel {
+                key: "zstd_level".into(),
+                value: self.zstd_level,
+                min: MIN_ZSTD_LEVEL,
+                max: MAX_ZSTD_LEVEL,
+            });
+        }
         let max = crate::config::MAX_EVENT_BUFFER_SIZE;
         let n = self.event_buffer_size;
         if !(n.is_power_of_two() && (16..=max).contains(&n)) {

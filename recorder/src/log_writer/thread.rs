@@ -177,8 +177,10 @@ impl WriterThread {
             LogItem::Tick(t) => self.write_tick(&t),
             LogItem::Loop(w) => {
                 let msg = loop_message(&w);
-                let (ch, seq) = (self.channels.loop_diag, self.report.messages_written);
-                self.write_encoded(&msg, ch, seq, w.log_time_nanos, "LoopDiagnostics")
+                let ch = self.channels.loop_diag;
+                self.write_with(ch, w.log_time_nanos, "LoopDiagnostics", |buf| {
+                    prost::Message::encode(&msg, buf).map_err(|e| e.to_string())
+                })
             }
             LogItem::InjectPanic => panic!("injected writer panic (test hook)"),
         }
@@ -201,14 +203,9 @@ impl WriterThread {
         // Reuse the message's vectors: no allocation per tick.
         let mut msg = std::mem::take(&mut self.joints);
         fill_joints_message(&mut msg, t);
-        let seq = self.report.messages_written;
-        let result = self.write_encoded(
-            &msg,
-            self.channels.joints,
-            seq,
-            t.log_time_nanos,
-            "LegJoints",
-        );
+        let result = self.write_with(self.channels.joints, t.log_time_nanos, "LegJoints", |buf| {
+            prost::Message::encode(&msg, buf).map_err(|e| e.to_string())
+        });
         self.joints = msg;
         result?;
         self.report.ticks_written += 1;
@@ -217,36 +214,43 @@ impl WriterThread {
             && let Some(f) = self.transforms.as_mut()
         {
             let tf = f(t.log_time_nanos, &t.q_rad);
-            let seq = self.report.messages_written;
-            self.write_encoded(
-                &tf,
+            self.write_with(
                 self.channels.tf,
-                seq,
                 t.log_time_nanos,
                 "FrameTransforms",
+                |buf| tf.encode(buf).map_err(|e| e.to_string()),
             )?;
         }
         Ok(())
     }
 
-    fn write_encoded<T: Encode>(
+    /// Writes the message `encode` puts in the buffer, with MCAP `sequence` 0: the field is
+    /// optional in MCAP, nothing here reads it (a tick is numbered by its `tick` field, the reader
+    /// finds gaps from it and from the log times), and a counter there cost 2 B per tick on disk
+    /// (docs/recorder.md).
+    ///
+    /// Our own messages (`LegJoints`, `LoopDiagnostics`) are encoded by prost, not by the
+    /// `foxglove::Encode` derive their schema comes from: the same fields and wire types, but
+    /// repeated numbers packed (proto3's default, which the schema declares; every protobuf
+    /// parser reads both) and fields at their default left out. The derive writes each repeated
+    /// value with its own key and every zero: 1.5 B per tick more on disk.
+    fn write_with(
         &mut self,
-        msg: &T,
         channel_id: u16,
-        sequence: u64,
         log_time: u64,
         name: &'static str,
+        encode: impl FnOnce(&mut Vec<u8>) -> Result<(), String>,
     ) -> Result<(), LogError> {
         self.buf.clear();
-        msg.encode(&mut self.buf).map_err(|e| LogError::Encode {
+        encode(&mut self.buf).map_err(|reason| LogError::Encode {
             message: name,
-            reason: e.to_string(),
+            reason,
         })?;
         let buf = std::mem::take(&mut self.buf);
         let result = self.w()?.write_to_known_channel(
             &mcap::records::MessageHeader {
                 channel_id,
-                sequence: sequence as u32,
+                sequence: 0,
                 log_time,
                 publish_time: log_time,
             },

@@ -376,7 +376,7 @@ mod tests {
         assert_eq!(p.output.first_file, p.output.out);
         assert_eq!(p.loop_settings.max_ticks, None);
         assert_eq!(p.loop_settings.period_nanos, 2_000_000);
-        assert_eq!(p.output.tf_every_n_ticks, 10, "500 Hz loop, 50 Hz /tf");
+        assert_eq!(p.output.tf_every_n_ticks, 20, "500 Hz loop, 25 Hz /tf");
         assert_eq!(p.output.queue_capacity, 1064);
         assert_eq!(p.loop_settings.duty_limit, 0.6);
         assert_eq!(p.stuck_grace, Duration::from_secs(2));
@@ -401,7 +401,7 @@ mod tests {
         assert_eq!(p.loop_settings.max_ticks, Some(2500));
         assert_eq!(p.loop_settings.duty_limit, 0.6, "--max-duty only lowers");
         assert_eq!(p.output.first_file, PathBuf::from("x/run-0000.mcap"));
-        assert_eq!(p.output.tf_every_n_ticks, 20);
+        assert_eq!(p.output.tf_every_n_ticks, 40, "1 kHz loop, 25 Hz /tf");
         let p = plan(&["--max-duty", "0.25", "--hold", "0,0.4,-0.6"]).unwrap();
         assert_eq!(p.loop_settings.duty_limit, 0.25);
         assert!(p.hold.is_some());

@@ -37,6 +37,7 @@ impl RunPlan {
             // the one a real-time run of the same length has, and it repeats.
             flush_on_log_time: self.sim.virtual_clock,
             split_interval: self.output.split_interval,
+            compression_level: self.config.zstd_level,
             ..WriterOptions::default()
         }
     }

@@ -26,8 +26,8 @@ fn python_mcap_reader_decodes_every_message() {
         "verify_mcap.py failed:\n{stdout}\n{}",
         String::from_utf8_lossy(&res.stderr)
     );
-    // 1000 ticks, 100 transforms (50 Hz), 20 loop windows.
+    // 1000 ticks, 50 transforms (the default 25 Hz), 20 loop windows.
     assert!(stdout.contains("/leg/joints 1000"), "{stdout}");
-    assert!(stdout.contains("/tf 100"), "{stdout}");
+    assert!(stdout.contains("/tf 50"), "{stdout}");
     assert!(stdout.contains("/leg/loop 20"), "{stdout}");
 }

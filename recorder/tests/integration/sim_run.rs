@@ -85,7 +85,7 @@ fn sim_run_writes_every_channel_metadata_and_attachment() {
         // 2 ms ± the simulated wake-up jitter.
         assert!((1_800_000..2_300_000).contains(&dt), "dt {dt}");
     }
-    assert_eq!(log.transforms.len(), 50, "/tf at 50 Hz for 1 s");
+    assert_eq!(log.transforms.len(), 25, "/tf at the default 25 Hz for 1 s");
     let tf = &log.transforms[0].1.transforms;
     let chain: Vec<(&str, &str)> = tf
         .iter()
