@@ -18,7 +18,9 @@ use crate::MCAP_PROFILE;
 pub struct WriterSetup {
     /// The `library` string of the MCAP header, e.g. `minibot-recorder 0.1.0`.
     pub library: String,
-    /// zstd level; 0 = the library's default (3).
+    /// zstd level; 0 = the library's default (3). The recorder writes at its config's
+    /// `zstd_level` (19); each chunk is compressed once it is closed, its size known
+    /// (`vendor/mcap/PATCHED.md`), so a high level costs no large context.
     pub compression_level: u32,
     /// Close a chunk once it holds this many bytes; `None`: only when the caller flushes (the
     /// recorder closes its chunks on a timer, so a crash loses at most one flush interval).

@@ -327,7 +327,8 @@ def test_e_out_round_trips_every_tick():
     assert np.all(np.diff(sample, axis=0) > 0)
     changed = np.diff(b.counts, axis=0) != 0
     assert np.array_equal(b.offsets[1:] != 0, changed), "offset < 0 exactly after a change"
-    assert [t for t, *_ in a.tf] == [t for t, *_ in b.tf] and len(b.tf) == 250
+    # /tf at the default viz_rate_hz, 25 Hz, for 5 s.
+    assert [t for t, *_ in a.tf] == [t for t, *_ in b.tf] and len(b.tf) == 125
     q_at = {t: q for (t, *_), q in zip(b.joints, b.q)}
     for (t, _, _, ma), (_, _, _, mb) in zip(a.tf, b.tf):
         for j, (ra, rb) in enumerate(zip(ma.transforms, mb.transforms)):

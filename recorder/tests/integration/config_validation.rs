@@ -224,6 +224,24 @@ fn the_event_buffer_is_a_power_of_two_the_kernel_keeps() {
 }
 
 #[test]
+fn the_zstd_level_is_one_zstd_has_and_defaults_to_19() {
+    assert_eq!(Config::default().zstd_level, 19);
+    for bad in [0u32, 23, 100] {
+        let err = Config::from_toml_str(&with(&format!("zstd_level = {bad}")))
+            .expect_err("out of zstd's range");
+        let msg = err.to_string();
+        assert!(
+            msg.contains("zstd_level") && msg.contains(&bad.to_string()) && msg.contains("1..=22"),
+            "{msg}"
+        );
+    }
+    for good in [1u32, 3, 19, 22] {
+        let c = Config::from_toml_str(&with(&format!("zstd_level = {good}"))).unwrap();
+        assert_eq!(c.zstd_level, good);
+    }
+}
+
+#[test]
 fn soft_limits_default_to_the_legs_range_and_must_be_ordered() {
     // A joint table without the keys gets the defaults: 0.1 rad inside ±2.3, ±2.3, ±2.6.
     let text = Config::default()
