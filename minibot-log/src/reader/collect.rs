@@ -33,6 +33,8 @@ pub(crate) struct Collector<'a> {
     schemas: BTreeMap<u16, (String, String)>,
     /// Channel id → (index in `rec.channels`, what its messages are).
     channels: BTreeMap<u16, (usize, Kind)>,
+    /// Messages seen so far on each channel id the file never declared.
+    undeclared: BTreeMap<u16, u64>,
 }
 
 impl<'a> Collector<'a> {
@@ -42,6 +44,7 @@ impl<'a> Collector<'a> {
             options,
             schemas: BTreeMap::new(),
             channels: BTreeMap::new(),
+            undeclared: BTreeMap::new(),
         }
     }
 
@@ -67,9 +70,11 @@ impl<'a> Collector<'a> {
             Record::Channel(ch) => self.channel(ch),
             Record::Message { header, data } => {
                 let Some(&(index, kind)) = self.channels.get(&header.channel_id) else {
+                    let seen = self.undeclared.entry(header.channel_id).or_default();
+                    *seen += 1;
                     self.rec.loss.bad_message(Damage::BadMessage {
                         channel: format!("channel id {}", header.channel_id),
-                        sequence: header.sequence,
+                        index: *seen - 1,
                         log_time_nanos: header.log_time,
                         fault: MessageFault::UnknownChannel,
                     });
@@ -77,18 +82,19 @@ impl<'a> Collector<'a> {
                 };
                 let ch = &mut self.rec.channels[index];
                 ch.message_count += 1;
+                let at = ch.message_count - 1;
                 let t = header.log_time;
                 ch.log_time_range_nanos = Some(match ch.log_time_range_nanos {
                     Some((a, b)) => (a.min(t), b.max(t)),
                     None => (t, t),
                 });
                 match kind {
-                    Kind::Joints => self.joint_message(header.sequence, t, &data),
-                    Kind::Loop => self.decoded(header.sequence, t, &data, TOPIC_LOOP, |r, m| {
+                    Kind::Joints => self.joint_message(at, t, &data),
+                    Kind::Loop => self.decoded(at, t, &data, TOPIC_LOOP, |r, m| {
                         r.loop_diagnostics.push((t, m));
                     }),
                     Kind::Tf if self.options.transforms => {
-                        self.decoded(header.sequence, t, &data, TOPIC_TF, |r, m| {
+                        self.decoded(at, t, &data, TOPIC_TF, |r, m| {
                             r.transforms.push((t, m));
                         })
                     }
@@ -154,7 +160,7 @@ impl<'a> Collector<'a> {
     /// Decodes a message of a small channel and keeps it; a bad one is counted.
     fn decoded<M: prost::Message + Default>(
         &mut self,
-        sequence: u32,
+        index: u64,
         log_time: u64,
         data: &[u8],
         topic: &str,
@@ -164,7 +170,7 @@ impl<'a> Collector<'a> {
             Ok(m) => keep(self.rec, m),
             Err(e) => self.rec.loss.bad_message(Damage::BadMessage {
                 channel: topic.to_owned(),
-                sequence,
+                index,
                 log_time_nanos: log_time,
                 fault: MessageFault::Decode {
                     message: std::any::type_name::<M>()
@@ -180,7 +186,7 @@ impl<'a> Collector<'a> {
     /// Decodes one tick and checks it; a bad one is counted and skipped, the others kept. The
     /// allocation-free decoder reads it; one it refuses goes to prost, which says why (or, were
     /// the two ever to disagree, decodes it: prost's reading is the definition).
-    fn joint_message(&mut self, sequence: u32, log_time: u64, data: &[u8]) {
+    fn joint_message(&mut self, index: u64, log_time: u64, data: &[u8]) {
         let decoded = joints_wire::decode(data).or_else(|_| {
             LegJoints::decode(data)
                 .map(|m| JointsWire::from_message(&m))
@@ -198,7 +204,7 @@ impl<'a> Collector<'a> {
         };
         self.rec.loss.bad_message(Damage::BadMessage {
             channel: TOPIC_JOINTS.to_owned(),
-            sequence,
+            index,
             log_time_nanos: log_time,
             fault,
         });

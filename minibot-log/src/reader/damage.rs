@@ -57,11 +57,14 @@ pub enum Damage {
         first_topic: String,
     },
     /// A message that was dropped.
-    #[error("{channel} message {sequence} (log time {log_time_nanos} ns): {fault}")]
+    #[error("{channel} message #{index} (log time {log_time_nanos} ns): {fault}")]
     BadMessage {
         /// The topic, or `channel id N` when the file never declared it.
         channel: String,
-        sequence: u32,
+        /// Its position on its channel, from 0, in the order the file holds them (as the
+        /// independent readers in tests/py and tests/js name it). Not the MCAP `sequence`: that
+        /// field is optional, and the recorder writes 0 there.
+        index: u64,
         log_time_nanos: u64,
         fault: MessageFault,
     },

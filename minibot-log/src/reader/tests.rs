@@ -395,3 +395,34 @@ fn a_damaged_lz4_chunk_is_damage_naming_the_compression() {
     );
     assert!(!rec.ticks.is_empty(), "the other chunks are kept");
 }
+
+#[test]
+fn a_bad_message_is_named_by_its_position_on_the_channel_not_its_sequence() {
+    // Unchunked, so the messages are top-level records: every MCAP `sequence` set to 0 (what the
+    // recorder writes) and the third message's payload made undecodable.
+    let mut bytes = synthetic_with(5, 4096, None, None, false);
+    let (mut at, mut seen) = (8, 0);
+    while at + 9 <= bytes.len() - 8 {
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        if bytes[at] == 0x05 {
+            let body = at + 9;
+            bytes[body + 2..body + 6].fill(0);
+            if seen == 2 {
+                // A varint key that never ends: no protobuf parser takes it.
+                bytes[body + 22..body + len].fill(0xFF);
+            }
+            seen += 1;
+        }
+        at += 9 + len;
+    }
+    assert_eq!(seen, 5);
+    let rec = read(&bytes).unwrap();
+    let bad: Vec<String> = rec.loss.bad_messages().map(|d| d.to_string()).collect();
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert!(
+        bad[0].starts_with("/leg/joints message #2 (log time 1004000000 ns): "),
+        "{}",
+        bad[0]
+    );
+    assert_eq!(rec.ticks.len(), 4);
+}
