@@ -17,17 +17,17 @@
 //! Prediction restarts from the measured state at the start of every window (the whole run for
 //! open loop, every `horizon_secs` for the k-step-ahead error). The measured state is the
 //! measured angles and a velocity fitted so the model reproduces the first `state_fit_secs` of
-//! measurements (a few Gauss-Newton steps on three unknowns): differentiating quantised angles
-//! directly would put an error of several counts per tick into the velocity, and differences
-//! across held commands are biased by the jumps in acceleration.
+//! measurements (`replay/state_fit.rs`); the fit's last simulation is the window's first ticks.
 
 use dynamics::nalgebra::SVector;
-use dynamics::{LegModel, LegState, Plant, Vector3, rk4_step};
+use dynamics::{LegModel, Plant, Vector3, rk4_step};
 
 use minibot_log::JOINT_COUNT;
 use rayon::prelude::*;
 
-use crate::least_squares;
+mod state_fit;
+
+use state_fit::StateFitCache;
 
 /// What the replay is given, in seconds from the first tick.
 pub struct ReplayInput<'a> {
@@ -88,14 +88,6 @@ pub struct WarmStart {
     windows: Vec<Option<StateFitCache>>,
 }
 
-#[derive(Debug, Clone)]
-struct StateFitCache {
-    /// [v; Δq] at the solution.
-    p: SVector<f64, 6>,
-    /// The last Jacobian of the fit's residuals.
-    jac: Vec<Vec<f64>>,
-}
-
 /// As [`replay`], its state fits started from `warm` (a [`WarmStart`] of the same data and
 /// options) when given; also returns this replay's own.
 pub fn replay_warm<M: LegModel + Sync>(
@@ -134,20 +126,37 @@ pub fn replay_warm<M: LegModel + Sync>(
         }
     }
     // In window order (rayon's collect keeps it).
-    let caches: Vec<Option<StateFitCache>> = parts
+    let fits: Vec<(Option<StateFitCache>, usize)> = parts
         .into_par_iter()
         .map(|(w, s, mut out)| {
             let e = s + out[0].len();
             let cached = warm.and_then(|c| c.windows[w].as_ref());
-            let (x0, cache) = initial_state(plant, input, s, e, options, cached);
-            predict_window(plant, input, s, e, x0, options, |k, q| {
+            let fit = state_fit::initial_state(plant, input, s, e, options, cached);
+            let mut write = |k: usize, q: Vector3<f64>| {
                 for j in 0..JOINT_COUNT {
                     out[j][k - s] = q[j];
                 }
-            });
-            cache
+            };
+            // The fit's last accepted simulation started from this very state: its first ticks
+            // are the window's, and the prediction goes on from where it stopped.
+            match fit.resume {
+                Some((mut predictor, fitted_q)) => {
+                    for (i, q) in fitted_q.into_iter().enumerate() {
+                        write(s + i, q);
+                    }
+                    predictor.run_to(e, write);
+                }
+                None => predict_window(plant, input, s, e, fit.state, options, write),
+            }
+            (fit.cache, fit.simulations)
         })
         .collect();
+    log::debug!(
+        "replay: {} windows, {} state-fit simulations",
+        fits.len(),
+        fits.iter().map(|f| f.1).sum::<usize>()
+    );
+    let caches = fits.into_iter().map(|f| f.0).collect();
     (
         Prediction {
             q_rad,
@@ -217,6 +226,7 @@ fn advance<M: LegModel>(
     x: &State,
     (from, to): (f64, f64),
     options: &ReplayOptions,
+    duties: &mut Vec<(Vector3<f64>, f64)>,
 ) -> State {
     const MAX_STEPS_PER_HOLD: f64 = 100_000.0;
     let t = input.hold_times_secs;
@@ -226,7 +236,6 @@ fn advance<M: LegModel>(
         .clamp(1.0, MAX_STEPS_PER_HOLD) as usize;
     let h = span / steps as f64;
     let mut x = *x;
-    let mut duties: Vec<(Vector3<f64>, f64)> = Vec::with_capacity(2);
     for i in 0..steps {
         let a = from + i as f64 * h;
         let b = if i + 1 == steps { to } else { a + h };
@@ -249,7 +258,7 @@ fn advance<M: LegModel>(
             arrivals.next += 1;
         }
         duties.push((arrivals.duty(input), (b - at) / (b - a)));
-        x = rk4_step(|_, x| plant.derivative_blended(x, &duties), 0.0, &x, h);
+        x = rk4_step(|_, x| plant.derivative_blended(x, duties), 0.0, &x, h);
     }
     x
 }
@@ -273,169 +282,114 @@ fn predict_window<M: LegModel>(
     e: usize,
     x0: State,
     options: &ReplayOptions,
-    mut emit: impl FnMut(usize, Vector3<f64>),
+    emit: impl FnMut(usize, Vector3<f64>),
 ) {
-    let t = input.hold_times_secs;
-    let n = input.len();
-    let mut x = x0;
-    let mut prev: Option<(State, f64)> = None;
-    // The duties that have reached the motors by t_s: with a delay, tick s−1's still acts.
-    let mut arrivals = Arrivals::at(input, s, options.delay_secs);
-    for k in s..e {
-        // The state at the end of this hold, if there is a next tick to hold until.
-        let next = (k + 1 < n)
-            .then(|| advance(plant, input, &mut arrivals, &x, (t[k], t[k + 1]), options));
-        let q = Vector3::from_fn(|j, _| {
-            let ts = input.sample_times_secs[j][k];
-            if ts == t[k] {
-                x[j]
-            } else if ts > t[k] {
-                match &next {
-                    Some(b) => hermite(&x, b, t[k + 1] - t[k], ts - t[k])[j],
-                    // The last tick: its duty is held on, so integrate up to the sample.
-                    None => {
-                        let mut a = arrivals;
-                        advance(plant, input, &mut a, &x, (t[k], ts), options)[j]
-                    }
-                }
-            } else {
-                match &prev {
-                    Some((a, ta)) => hermite(a, &x, t[k] - ta, ts - ta)[j],
-                    None => x[j],
-                }
-            }
-        });
-        emit(k, q);
-        prev = Some((x, t[k]));
-        if let Some(b) = next {
-            x = b;
-        }
-    }
+    Predictor::start(plant, input, s, x0, options).run_to(e, emit);
 }
 
-/// The state at tick `s`, fitted so the model reproduces the measurements of the next
-/// `state_fit_secs` best (least squares, Gauss-Newton with a finite-difference Jacobian). The
-/// unknowns are the velocity and, when some joint is sampled away from the hold's start (so its
-/// first reading is not the angle at t_s), the angles too; otherwise the angles are the readings.
-fn initial_state<M: LegModel>(
-    plant: &Plant<M>,
-    input: &ReplayInput<'_>,
-    s: usize,
-    e: usize,
-    options: &ReplayOptions,
-    warm: Option<&StateFitCache>,
-) -> (State, Option<StateFitCache>) {
-    let t = input.hold_times_secs;
-    let q_read = input.measured(s);
-    let fit_end = (s + 1..e)
-        .take_while(|&k| t[k] - t[s] <= options.state_fit_secs)
-        .last();
-    let Some(fit_end) = fit_end else {
-        return (LegState::new(q_read, Vector3::zeros()).to_vector(), None);
-    };
-    let offset = (0..JOINT_COUNT).any(|j| input.sample_times_secs[j][s] != t[s]);
-    let unknowns = if offset { 6 } else { 3 };
-    // The chord over the fit window: the start. (A prior pulling the state towards it, to make
-    // the minimum unique on a stuck joint, was tried and dropped: on 2 mrad counts it biased the
-    // restart states enough to cost the drive fit, 3 instead of 6 parameters identified on the
-    // sim leg's 20 s sysid recording.)
-    let chord = (input.measured(fit_end) - q_read) / (t[fit_end] - t[s]);
-    let residuals = |p: &SVector<f64, 6>| {
-        let mut r = Vec::with_capacity((fit_end - s + 1) * JOINT_COUNT);
-        let q0 = q_read + p.fixed_rows::<3>(3);
-        let x0 = LegState::new(q0, p.fixed_rows::<3>(0).into_owned()).to_vector();
-        predict_window(plant, input, s, fit_end + 1, x0, options, |k, q| {
-            if k > s || offset {
-                let m = input.measured(k);
-                r.extend((0..JOINT_COUNT).map(|j| q[j] - m[j]));
-            }
-        });
-        r
-    };
-    // Gauss-Newton with a finite-difference Jacobian. The residuals are nearly linear in p over a
-    // short window, so after two full steps the last Jacobian is reused: a further step then costs
-    // one simulation of the window instead of `unknowns + 1`. Warm, the solution and Jacobian of
-    // a nearly equal model's replay are the start, and no Jacobian is computed at all.
-    let columns: Vec<usize> = (0..unknowns).collect();
-    let jacobian = |p: &SVector<f64, 6>, r0: &[f64]| -> Vec<Vec<f64>> {
-        least_squares::jacobian_columns(
-            &columns,
-            p.as_slice(),
-            r0,
-            |_, v| 1e-6 * v.abs().max(1.0),
-            |x| Some(residuals(&SVector::<f64, 6>::from_column_slice(x))),
-        )
-    };
-    let sum_sq = least_squares::sum_of_squares;
-    // `fresh`: the Jacobian was computed at the current p. Cold, one more is computed after the
-    // first step (the chord can be far off); warm, only when a step with the cached one fails.
-    let (mut p, mut r0, mut jac, mut fresh, mut second) = match warm {
-        Some(c) if WARM_STATE_FITS && c.jac.len() == unknowns => {
-            (c.p, residuals(&c.p), c.jac.clone(), false, true)
-        }
-        _ => {
-            // p = [v; Δq]: start from the chord over the fit window and the readings.
-            let mut p = SVector::<f64, 6>::zeros();
-            p.fixed_rows_mut::<3>(0).copy_from(&chord);
-            let r0 = residuals(&p);
-            let jac = jacobian(&p, &r0);
-            (p, r0, jac, true, false)
-        }
-    };
-    let mut s0 = sum_sq(&r0);
-    // Levenberg-Marquardt damping, off until a step fails with a fresh Jacobian: a joint held
-    // by static friction makes the residuals far from linear in the velocity (tanh over ω_s),
-    // and a full step can overshoot into a state the integrator cannot follow (NaN).
-    let mut lambda = 0.0;
-    for _ in 0..24 {
-        let mut a = least_squares::normal_matrix(&jac);
-        let floor = 1e-12 * a.trace().max(1e-300);
-        for c in 0..unknowns {
-            a[(c, c)] += lambda * a[(c, c)] + floor;
-        }
-        let g = least_squares::gradient(&jac, &r0);
-        let Some(step) = a.lu().solve(&-g) else { break };
-        let mut trial = p;
-        for c in 0..unknowns {
-            trial[c] += step[c];
-        }
-        if step.amax() < 1e-9 * trial.amax().max(1.0) {
-            break;
-        }
-        let r = residuals(&trial);
-        let s_trial = sum_sq(&r);
-        if s_trial <= s0 {
-            p = trial;
-            r0 = r;
-            s0 = s_trial;
-            lambda = if lambda < 1e-6 { 0.0 } else { lambda / 10.0 };
-            fresh = false;
-            if !second {
-                jac = jacobian(&p, &r0);
-                fresh = true;
-                second = true;
-            }
-        } else if !fresh {
-            jac = jacobian(&p, &r0);
-            fresh = true;
-        } else if lambda >= 1e3 {
-            break;
-        } else {
-            lambda = if lambda == 0.0 { 1e-3 } else { 10.0 * lambda };
+/// A prediction under way: the state at tick `k`'s sample time and what the ticks after it
+/// need (the previous state for joints sampled before the hold's start, the duties that have
+/// arrived). Stopped at some tick and run on, it gives exactly what one run gives.
+struct Predictor<'a, M> {
+    plant: &'a Plant<M>,
+    input: &'a ReplayInput<'a>,
+    options: &'a ReplayOptions,
+    /// The next tick to emit.
+    k: usize,
+    /// The state at t_k.
+    x: State,
+    /// The state at the previous tick and its time.
+    prev: Option<(State, f64)>,
+    arrivals: Arrivals,
+    /// Scratch for [`advance`]'s duties (no allocation per tick).
+    duties: Vec<(Vector3<f64>, f64)>,
+}
+
+impl<'a, M: LegModel> Predictor<'a, M> {
+    /// A prediction from state `x0` at tick `s`.
+    fn start(
+        plant: &'a Plant<M>,
+        input: &'a ReplayInput<'a>,
+        s: usize,
+        x0: State,
+        options: &'a ReplayOptions,
+    ) -> Self {
+        Self {
+            plant,
+            input,
+            options,
+            k: s,
+            x: x0,
+            prev: None,
+            // The duties that have reached the motors by t_s: with a delay, tick s−1's still acts.
+            arrivals: Arrivals::at(input, s, options.delay_secs),
+            duties: Vec::with_capacity(4),
         }
     }
-    let state = LegState::new(
-        q_read + p.fixed_rows::<3>(3),
-        p.fixed_rows::<3>(0).into_owned(),
-    )
-    .to_vector();
-    (state, Some(StateFitCache { p, jac }))
+
+    /// Predicts the ticks up to `e` (exclusive), calling `emit(k, q_at_sample_times)` per tick.
+    fn run_to(&mut self, e: usize, mut emit: impl FnMut(usize, Vector3<f64>)) {
+        let (plant, input, options) = (self.plant, self.input, self.options);
+        let t = input.hold_times_secs;
+        let n = input.len();
+        while self.k < e {
+            let k = self.k;
+            let x = self.x;
+            // The state at the end of this hold, if there is a next tick to hold until.
+            let next = (k + 1 < n).then(|| {
+                advance(
+                    plant,
+                    input,
+                    &mut self.arrivals,
+                    &x,
+                    (t[k], t[k + 1]),
+                    options,
+                    &mut self.duties,
+                )
+            });
+            let (prev, arrivals) = (&self.prev, self.arrivals);
+            let q = Vector3::from_fn(|j, _| {
+                let ts = input.sample_times_secs[j][k];
+                if ts == t[k] {
+                    x[j]
+                } else if ts > t[k] {
+                    match &next {
+                        Some(b) => hermite(&x, b, t[k + 1] - t[k], ts - t[k])[j],
+                        // The last tick: its duty is held on, so integrate up to the sample.
+                        None => {
+                            let mut a = arrivals;
+                            advance(
+                                plant,
+                                input,
+                                &mut a,
+                                &x,
+                                (t[k], ts),
+                                options,
+                                &mut Vec::new(),
+                            )[j]
+                        }
+                    }
+                } else {
+                    match prev {
+                        Some((a, ta)) => hermite(a, &x, t[k] - ta, ts - ta)[j],
+                        None => x[j],
+                    }
+                }
+            });
+            emit(k, q);
+            self.prev = Some((x, t[k]));
+            if let Some(b) = next {
+                self.x = b;
+            }
+            self.k += 1;
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dynamics::{Command, JointActuator, LegParams, SpatialLeg};
+    use dynamics::{Command, JointActuator, LegParams, LegState, SpatialLeg};
 
     fn plant() -> Plant<SpatialLeg> {
         Plant::with_actuators(

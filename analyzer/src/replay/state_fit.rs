@@ -1,0 +1,180 @@
+//! The measured state at the start of a prediction window: the readings and a velocity (and,
+//! when joints are sampled away from the hold's start, angle offsets) fitted so the model
+//! reproduces the first `state_fit_secs` of measurements.
+//!
+//! Least squares in p = [v; Δq], x0 = [q_read + Δq; v], by Gauss-Newton with a forward-difference
+//! Jacobian and Levenberg-Marquardt damping when a step fails:
+//!
+//! ```text
+//! r(p)_k,j = q̂_j(ts_jk; x0(p)) − q_meas,jk          (ticks s..=fit_end, every joint)
+//! (JᵀJ + λ·diag(JᵀJ))·δ = −Jᵀr,  p ← p + δ  if Σr² does not grow
+//! ```
+//!
+//! Differentiating quantised angles directly would put an error of several counts per tick into
+//! the velocity, and differences across held commands are biased by the jumps in acceleration.
+//! The fit's last accepted simulation is handed back to the replay, which runs the window on
+//! from it (the fit window is not simulated twice). Tried and dropped for speed: Broyden's
+//! rank-one update in place of the second finite-difference Jacobian, or on top of it (1.5× and
+//! 1.3× the simulations on a 300 s, 1 kHz sine recording: the secant along the step is a worse
+//! Jacobian where static friction bends the residuals, and more steps fail).
+
+use dynamics::nalgebra::SVector;
+use dynamics::{LegModel, LegState, Plant, Vector3};
+use minibot_log::JOINT_COUNT;
+
+use super::{Predictor, ReplayInput, ReplayOptions, State, WARM_STATE_FITS};
+use crate::least_squares;
+
+/// A fit's solution and its last Jacobian, for a warm start (see `WarmStart`).
+#[derive(Debug, Clone)]
+pub(super) struct StateFitCache {
+    /// [v; Δq] at the solution.
+    p: SVector<f64, 6>,
+    /// The last Jacobian of the fit's residuals.
+    jac: Vec<Vec<f64>>,
+}
+
+/// What [`initial_state`] found.
+pub(super) struct StateFit<'a, M> {
+    /// The state at tick s.
+    pub state: State,
+    pub cache: Option<StateFitCache>,
+    /// The simulation from `state` over the fit window: the predictor stopped after it and the
+    /// angles it emitted for ticks s..; `None` when there was no fit window.
+    pub resume: Option<(Predictor<'a, M>, Vec<Vector3<f64>>)>,
+    /// Simulations of the fit window run (residuals and Jacobian columns).
+    pub simulations: usize,
+}
+
+/// The state at tick `s`, fitted so the model reproduces the measurements of the next
+/// `state_fit_secs` best (see the module doc). The unknowns are the velocity and, when some
+/// joint is sampled away from the hold's start (so its first reading is not the angle at t_s),
+/// the angles too; otherwise the angles are the readings.
+pub(super) fn initial_state<'a, M: LegModel>(
+    plant: &'a Plant<M>,
+    input: &'a ReplayInput<'a>,
+    s: usize,
+    e: usize,
+    options: &'a ReplayOptions,
+    warm: Option<&StateFitCache>,
+) -> StateFit<'a, M> {
+    let t = input.hold_times_secs;
+    let q_read = input.measured(s);
+    let fit_end = (s + 1..e)
+        .take_while(|&k| t[k] - t[s] <= options.state_fit_secs)
+        .last();
+    let Some(fit_end) = fit_end else {
+        return StateFit {
+            state: LegState::new(q_read, Vector3::zeros()).to_vector(),
+            cache: None,
+            resume: None,
+            simulations: 0,
+        };
+    };
+    let offset = (0..JOINT_COUNT).any(|j| input.sample_times_secs[j][s] != t[s]);
+    let unknowns = if offset { 6 } else { 3 };
+    // The chord over the fit window: the start. (A prior pulling the state towards it, to make
+    // the minimum unique on a stuck joint, was tried and dropped: on 2 mrad counts it biased the
+    // restart states enough to cost the drive fit, 3 instead of 6 parameters identified on the
+    // sim leg's 20 s sysid recording.)
+    let chord = (input.measured(fit_end) - q_read) / (t[fit_end] - t[s]);
+    let start_state = |p: &SVector<f64, 6>| {
+        LegState::new(
+            q_read + p.fixed_rows::<3>(3),
+            p.fixed_rows::<3>(0).into_owned(),
+        )
+        .to_vector()
+    };
+    let simulations = std::cell::Cell::new(0);
+    // The residuals, the predictor stopped after the fit window and the angles it emitted.
+    let simulate = |p: &SVector<f64, 6>| {
+        simulations.set(simulations.get() + 1);
+        let mut r = Vec::with_capacity((fit_end - s + 1) * JOINT_COUNT);
+        let mut emitted = Vec::with_capacity(fit_end - s + 1);
+        let mut predictor = Predictor::start(plant, input, s, start_state(p), options);
+        predictor.run_to(fit_end + 1, |k, q| {
+            emitted.push(q);
+            if k > s || offset {
+                let m = input.measured(k);
+                r.extend((0..JOINT_COUNT).map(|j| q[j] - m[j]));
+            }
+        });
+        (r, (predictor, emitted))
+    };
+    let columns: Vec<usize> = (0..unknowns).collect();
+    let jacobian = |p: &SVector<f64, 6>, r0: &[f64]| -> Vec<Vec<f64>> {
+        least_squares::jacobian_columns(
+            &columns,
+            p.as_slice(),
+            r0,
+            |_, v| 1e-6 * v.abs().max(1.0),
+            |x| Some(simulate(&SVector::<f64, 6>::from_column_slice(x)).0),
+        )
+    };
+    let sum_sq = least_squares::sum_of_squares;
+    // `fresh`: the Jacobian is a finite-difference one at the current p. Warm, the solution and
+    // Jacobian of a nearly equal model's replay are the start, and no Jacobian is computed until
+    // a step with the cached one fails.
+    let (mut p, (mut r0, mut run), mut jac, mut fresh, mut second) = match warm {
+        Some(c) if WARM_STATE_FITS && c.jac.len() == unknowns => {
+            (c.p, simulate(&c.p), c.jac.clone(), false, true)
+        }
+        _ => {
+            // p = [v; Δq]: start from the chord over the fit window and the readings.
+            let mut p = SVector::<f64, 6>::zeros();
+            p.fixed_rows_mut::<3>(0).copy_from(&chord);
+            let (r0, run) = simulate(&p);
+            let jac = jacobian(&p, &r0);
+            (p, (r0, run), jac, true, false)
+        }
+    };
+    let mut s0 = sum_sq(&r0);
+    // Levenberg-Marquardt damping, off until a step fails with a fresh Jacobian: a joint held
+    // by static friction makes the residuals far from linear in the velocity (tanh over ω_s),
+    // and a full step can overshoot into a state the integrator cannot follow (NaN).
+    let mut lambda = 0.0;
+    for _ in 0..24 {
+        let mut a = least_squares::normal_matrix(&jac);
+        let floor = 1e-12 * a.trace().max(1e-300);
+        for c in 0..unknowns {
+            a[(c, c)] += lambda * a[(c, c)] + floor;
+        }
+        let g = least_squares::gradient(&jac, &r0);
+        let Some(step) = a.lu().solve(&-g) else { break };
+        let mut trial = p;
+        for c in 0..unknowns {
+            trial[c] += step[c];
+        }
+        if step.amax() < 1e-9 * trial.amax().max(1.0) {
+            break;
+        }
+        let (r, trial_run) = simulate(&trial);
+        let s_trial = sum_sq(&r);
+        if s_trial <= s0 {
+            p = trial;
+            r0 = r;
+            run = trial_run;
+            s0 = s_trial;
+            lambda = if lambda < 1e-6 { 0.0 } else { lambda / 10.0 };
+            fresh = false;
+            if !second {
+                jac = jacobian(&p, &r0);
+                fresh = true;
+                second = true;
+            }
+        } else if !fresh {
+            jac = jacobian(&p, &r0);
+            fresh = true;
+        } else if lambda >= 1e3 {
+            break;
+        } else {
+            lambda = if lambda == 0.0 { 1e-3 } else { 10.0 * lambda };
+        }
+    }
+    StateFit {
+        state: start_state(&p),
+        cache: Some(StateFitCache { p, jac }),
+        resume: Some(run),
+        simulations: simulations.get(),
+    }
+}
