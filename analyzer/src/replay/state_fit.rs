@@ -145,9 +145,11 @@ pub(super) fn initial_state<'a, M: LegModel>(
         for c in 0..unknowns {
             trial[c] += step[c];
         }
-        if step.amax() < 1e-9 * trial.amax().max(1.0) {
+        let scale = trial.amax().max(1.0);
+        if step.amax() < 1e-9 * scale {
             break;
         }
+        let small = step.amax() < 1e-8 * scale;
         let (r, trial_run) = simulate(&trial);
         let s_trial = sum_sq(&r);
         if s_trial <= s0 {
@@ -162,6 +164,13 @@ pub(super) fn initial_state<'a, M: LegModel>(
                 fresh = true;
                 second = true;
             }
+        } else if !fresh && small {
+            // Within ten times the tolerance, a step with the reused Jacobian that fails is the
+            // reused Jacobian's minimum (Jᵀr = 0 for the Jacobian of an earlier p) sitting a
+            // hair off the true one (Σr² grew by ~6e-13 of itself on the 1 kHz sine
+            // recording): a fresh Jacobian would cost `unknowns` simulations to move p by
+            // less than 1e-8 of itself.
+            break;
         } else if !fresh {
             jac = jacobian(&p, &r0);
             fresh = true;
