@@ -15,8 +15,7 @@
 //! The fit's last accepted simulation is handed back to the replay, which runs the window on
 //! from it (the fit window is not simulated twice). Tried and dropped for speed: Broyden's
 //! rank-one update in place of the second finite-difference Jacobian, or on top of it (1.5× and
-//! 1.3× the simulations on a 300 s, 1 kHz sine recording: the secant along the step is a worse
-//! Jacobian where static friction bends the residuals, and more steps fail).
+//! 1.3× the simulations on a 300 s, 1 kHz sine recording; docs/analyzer.md lists the rest).
 
 use dynamics::nalgebra::SVector;
 use dynamics::{LegModel, LegState, Plant, Vector3};
@@ -168,8 +167,8 @@ pub(super) fn initial_state<'a, M: LegModel>(
             // Within ten times the tolerance, a step with the reused Jacobian that fails is the
             // reused Jacobian's minimum (Jᵀr = 0 for the Jacobian of an earlier p) sitting a
             // hair off the true one (Σr² grew by ~6e-13 of itself on the 1 kHz sine
-            // recording): a fresh Jacobian would cost `unknowns` simulations to move p by
-            // less than 1e-8 of itself.
+            // recording). A fresh Jacobian costs `unknowns` simulations; stopping here saved 6 %
+            // of them there and moved the report's numbers by at most 1.5e-6 of themselves.
             break;
         } else if !fresh {
             jac = jacobian(&p, &r0);
