@@ -148,10 +148,7 @@ pub fn replay_warm<M: LegModel + Sync>(
                 }
                 None => predict_window(plant, input, s, e, fit.state, options, write),
             }
-            // Kept only when a later replay can start from it: with warm state fits off, an
-            // hour's Jacobians (7200 windows × ~7 kB at 1 kHz) would be held to the end for
-            // nothing.
-            (fit.cache.filter(|_| WARM_STATE_FITS), fit.simulations)
+            (fit.cache, fit.simulations)
         })
         .collect();
     log::debug!(

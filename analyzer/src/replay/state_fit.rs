@@ -181,7 +181,9 @@ pub(super) fn initial_state<'a, M: LegModel>(
     }
     StateFit {
         state: start_state(&p),
-        cache: Some(StateFitCache { p, jac }),
+        // Kept only when a later replay can start from it: with warm state fits off, an hour's
+        // Jacobians (7200 windows × ~7 kB at 1 kHz) would be held to the end for nothing.
+        cache: WARM_STATE_FITS.then_some(StateFitCache { p, jac }),
         resume: Some(run),
         simulations: simulations.get(),
     }
