@@ -178,9 +178,7 @@ impl WriterThread {
             LogItem::Loop(w) => {
                 let msg = loop_message(&w);
                 let ch = self.channels.loop_diag;
-                self.write_with(ch, w.log_time_nanos, "LoopDiagnostics", |buf| {
-                    prost::Message::encode(&msg, buf).map_err(|e| e.to_string())
-                })
+                self.write_with(ch, w.log_time_nanos, "LoopDiagnostics", prost_encode(&msg))
             }
             LogItem::InjectPanic => panic!("injected writer panic (test hook)"),
         }
@@ -203,9 +201,12 @@ impl WriterThread {
         // Reuse the message's vectors: no allocation per tick.
         let mut msg = std::mem::take(&mut self.joints);
         fill_joints_message(&mut msg, t);
-        let result = self.write_with(self.channels.joints, t.log_time_nanos, "LegJoints", |buf| {
-            prost::Message::encode(&msg, buf).map_err(|e| e.to_string())
-        });
+        let result = self.write_with(
+            self.channels.joints,
+            t.log_time_nanos,
+            "LegJoints",
+            prost_encode(&msg),
+        );
         self.joints = msg;
         result?;
         self.report.ticks_written += 1;
@@ -261,4 +262,9 @@ impl WriterThread {
         self.report.messages_written += 1;
         Ok(())
     }
+}
+
+/// `write_with`'s encoder for our own messages: prost's encoding (see `write_with`).
+fn prost_encode<M: prost::Message>(msg: &M) -> impl FnOnce(&mut Vec<u8>) -> Result<(), String> {
+    move |buf| msg.encode(buf).map_err(|e| e.to_string())
 }
