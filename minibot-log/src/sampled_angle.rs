@@ -70,16 +70,13 @@ mod tests {
         let counts_per_rad = 500.0 / x4_per_count; // 500 ×4 counts per rad
         let sign = if inverted { -1.0 } else { 1.0 };
         // Positions in ×4 counts: boundaries of this mode's counts, and midpoints between.
-        let boundaries: Vec<f64> = (0..12)
-            .map(|b| {
-                let offset = match decoding {
-                    EncoderDecoding::X4 => 0.0,
-                    EncoderDecoding::X2 => 1.0,
-                    EncoderDecoding::X1 => 1.0,
-                };
-                offset + b as f64 * x4_per_count
-            })
-            .collect();
+        // x4 counts change at integer p, x2 and x1 at p ≡ 1 (mod 2 and mod 4).
+        let first = if decoding == EncoderDecoding::X4 {
+            0.0
+        } else {
+            1.0
+        };
+        let boundaries: Vec<f64> = (0..12).map(|b| first + b as f64 * x4_per_count).collect();
         let mut positions = Vec::new(); // (×4 position, at an edge)
         let eps = 1e-9;
         // The wired position p moves opposite to the joint when inverted: sweep p up then down.
