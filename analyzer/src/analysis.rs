@@ -95,19 +95,36 @@ pub fn analyse(
     } = data;
     // The sample times were for the alignment only: freed before the metrics (~86 MB an hour).
     drop(sample_times_secs);
-    let open_loop = metrics::compute(&model, view(&measured_q_rad), view(&open.q_rad));
-    let open_loop_span = metrics::open_loop_spans(
-        &hold_times_secs,
-        view(&measured_q_rad),
-        view(&open.q_rad),
-        OPEN_LOOP_THRESHOLD_RAD,
-    );
-    let horizon_metrics = metrics::compute(&model, view(&measured_q_rad), view(&horizon.q_rad));
-    let diagnosis = diagnosis::diagnose(
-        &hold_times_secs,
-        [&duty[0], &duty[1], &duty[2]],
-        view(&measured_q_rad),
-        view(&horizon.q_rad),
+    // Four independent summaries, side by side (each sums in tick order: the same figures
+    // however the cores share them).
+    let measured = view(&measured_q_rad);
+    let ((open_loop, horizon_metrics), (open_loop_span, diagnosis)) = rayon::join(
+        || {
+            rayon::join(
+                || metrics::compute(&model, measured, view(&open.q_rad)),
+                || metrics::compute(&model, measured, view(&horizon.q_rad)),
+            )
+        },
+        || {
+            rayon::join(
+                || {
+                    metrics::open_loop_spans(
+                        &hold_times_secs,
+                        measured,
+                        view(&open.q_rad),
+                        OPEN_LOOP_THRESHOLD_RAD,
+                    )
+                },
+                || {
+                    diagnosis::diagnose(
+                        &hold_times_secs,
+                        [&duty[0], &duty[1], &duty[2]],
+                        measured,
+                        view(&horizon.q_rad),
+                    )
+                },
+            )
+        },
     );
     log::info!(
         "detail_secs metrics={:.3}",

@@ -86,126 +86,220 @@ fn sentence(strongest: Option<&str>) -> &'static str {
     }
 }
 
-/// Pearson's correlation; 0 when either side does not vary.
-pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    if n < 2 {
-        return 0.0;
-    }
-    let (ma, mb) = (
-        a[..n].iter().sum::<f64>() / n as f64,
-        b[..n].iter().sum::<f64>() / n as f64,
-    );
-    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
-    for k in 0..n {
-        let (x, y) = (a[k] - ma, b[k] - mb);
-        sab += x * y;
-        saa += x * x;
-        sbb += y * y;
-    }
-    if saa > 0.0 && sbb > 0.0 && sab.is_finite() {
-        sab / (saa * sbb).sqrt()
-    } else {
-        0.0
-    }
+/// The candidate signals of one joint, tick by tick, computed where they are summed rather than
+/// stored: an hour at 1 kHz would hold six columns of 29 MB per joint (they were the analysis's
+/// peak memory).
+struct Signals<'a, D> {
+    times_secs: &'a [f64],
+    duty: &'a [D],
+    measured: &'a [f64],
+    predicted: &'a [f64],
 }
 
-/// R(ℓ) for ℓ = 1 … `max_lag` of `r` about its mean.
-pub fn autocorrelation(r: &[f64], max_lag: usize) -> Vec<f64> {
-    let n = r.len();
-    let mean = r.iter().sum::<f64>() / n.max(1) as f64;
-    let c: Vec<f64> = r.iter().map(|x| x - mean).collect();
-    let c0: f64 = c.iter().map(|x| x * x).sum();
-    (1..=max_lag.min(n.saturating_sub(1)))
-        .map(|lag| {
-            if c0 > 0.0 {
-                (0..n - lag).map(|k| c[k] * c[k + lag]).sum::<f64>() / c0
+/// The residual and the candidates at one tick, in [`Correlations::named`]'s order.
+struct Sample {
+    residual: f64,
+    candidates: [f64; 5],
+}
+
+impl<D: Copy + Into<f64>> Signals<'_, D> {
+    fn len(&self) -> usize {
+        self.measured.len().min(self.predicted.len())
+    }
+
+    /// The samples in tick order (the duty shift's look-back moves on with them: the times
+    /// ascend).
+    fn samples(&self) -> impl Iterator<Item = Sample> + '_ {
+        let t = self.times_secs;
+        let mut back = 0;
+        (0..self.len()).map(move |k| {
+            let q = self.measured;
+            let v = derivative(t, q, k, VELOCITY_HALF_WIDTH, false);
+            let low_speed_sign = if v.abs() < LOW_SPEED_RAD_S && v != 0.0 {
+                v.signum()
             } else {
                 0.0
+            };
+            // The first tick at or after t_k − 4 ms (a binary search per tick before).
+            while t[back] < t[k] - DUTY_SHIFT_SECS {
+                back += 1;
+            }
+            let shifted_duty = self.duty[k].into() - self.duty[back.min(k)].into();
+            Sample {
+                residual: self.predicted[k] - q[k],
+                candidates: [
+                    low_speed_sign,
+                    v,
+                    q[k],
+                    shifted_duty,
+                    derivative(t, q, k, ACCELERATION_HALF_WIDTH, true),
+                ],
             }
         })
-        .collect()
+    }
 }
 
-/// Central difference of `q` over ±`w` ticks (one-sided at the ends), first or second order.
-fn derivative(t: &[f64], q: &[f64], w: usize, second: bool) -> Vec<f64> {
+/// Central difference of `q` at tick `k` over ±`w` ticks (one-sided at the ends), first or
+/// second order.
+fn derivative(t: &[f64], q: &[f64], k: usize, w: usize, second: bool) -> f64 {
     let n = q.len();
-    (0..n)
-        .map(|k| {
-            let (a, b) = (k.saturating_sub(w), (k + w).min(n - 1));
-            if b == a {
-                return 0.0;
-            }
-            if second {
-                let (ha, hb) = (t[k] - t[a], t[b] - t[k]);
-                if ha <= 0.0 || hb <= 0.0 {
-                    return 0.0;
-                }
-                2.0 * ((q[b] - q[k]) / hb - (q[k] - q[a]) / ha) / (ha + hb)
-            } else {
-                (q[b] - q[a]) / (t[b] - t[a])
-            }
-        })
-        .collect()
+    let (a, b) = (k.saturating_sub(w), (k + w).min(n - 1));
+    if b == a {
+        return 0.0;
+    }
+    if second {
+        let (ha, hb) = (t[k] - t[a], t[b] - t[k]);
+        if ha <= 0.0 || hb <= 0.0 {
+            return 0.0;
+        }
+        2.0 * ((q[b] - q[k]) / hb - (q[k] - q[a]) / ha) / (ha + hb)
+    } else {
+        (q[b] - q[a]) / (t[b] - t[a])
+    }
+}
+
+/// R(ℓ) = Σ c_k·c_{k+ℓ} / Σ c_k², ℓ = 1 … L, summed as the centred residuals c come: the last L
+/// are kept twice over in `window` so they are one slice at every tick.
+struct Autocorrelation<const L: usize> {
+    window: Vec<f64>,
+    /// Σ c_{m−ℓ}·c_m for ℓ = 1 … L, each in tick order.
+    sums: [f64; L],
+    ticks: usize,
+}
+
+impl<const L: usize> Autocorrelation<L> {
+    fn new() -> Self {
+        Self {
+            window: vec![0.0; 2 * L],
+            // −0.0, the neutral element `Iterator::sum` starts from: the same sums exactly.
+            sums: [-0.0; L],
+            ticks: 0,
+        }
+    }
+
+    fn push(&mut self, c: f64) {
+        let at = self.ticks % L;
+        // window[at + L − ℓ] is c_{m−ℓ} (m = self.ticks), for ℓ ≤ min(L, m).
+        let lags = L.min(self.ticks);
+        let earlier = &self.window[at + L - lags..at + L];
+        for (lag, &before) in (1..=lags).zip(earlier.iter().rev()) {
+            self.sums[lag - 1] += before * c;
+        }
+        self.window[at] = c;
+        self.window[at + L] = c;
+        self.ticks += 1;
+    }
+
+    /// R(ℓ) for ℓ = 1 … min(L, N − 1); 0 for a residual that does not vary (Σ c² = `c0`).
+    fn finish(&self, c0: f64) -> Vec<f64> {
+        let lags = L.min(self.ticks.saturating_sub(1));
+        self.sums[..lags]
+            .iter()
+            .map(|&s| if c0 > 0.0 { s / c0 } else { 0.0 })
+            .collect()
+    }
+}
+
+/// One joint's correlations (Pearson's; 0 when either side does not vary) and autocorrelation,
+/// in two passes over the samples: the means, then the centred sums.
+fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, Vec<f64>) {
+    let n = signals.len();
+    if n < 2 {
+        let zero = Correlations {
+            low_speed_sign: 0.0,
+            velocity: 0.0,
+            position: 0.0,
+            shifted_duty: 0.0,
+            acceleration: 0.0,
+        };
+        return (zero, Vec::new());
+    }
+    let (mut sum_r, mut sum_x) = (-0.0, [-0.0; 5]);
+    for s in signals.samples() {
+        sum_r += s.residual;
+        for (acc, x) in sum_x.iter_mut().zip(s.candidates) {
+            *acc += x;
+        }
+    }
+    let mean_r = sum_r / n as f64;
+    let mean_x = sum_x.map(|s| s / n as f64);
+    let (mut srr, mut c0) = (0.0, -0.0);
+    let (mut srx, mut sxx) = ([0.0; 5], [0.0; 5]);
+    let mut autocorrelation = Autocorrelation::<MAX_LAG_TICKS>::new();
+    for s in signals.samples() {
+        let c = s.residual - mean_r;
+        srr += c * c;
+        c0 += c * c;
+        for i in 0..5 {
+            let y = s.candidates[i] - mean_x[i];
+            srx[i] += c * y;
+            sxx[i] += y * y;
+        }
+        autocorrelation.push(c);
+    }
+    let rho: [f64; 5] = std::array::from_fn(|i| {
+        if srr > 0.0 && sxx[i] > 0.0 && srx[i].is_finite() {
+            srx[i] / (srr * sxx[i]).sqrt()
+        } else {
+            0.0
+        }
+    });
+    let correlations = Correlations {
+        low_speed_sign: rho[0],
+        velocity: rho[1],
+        position: rho[2],
+        shifted_duty: rho[3],
+        acceleration: rho[4],
+    };
+    (correlations, autocorrelation.finish(c0))
 }
 
 /// Each joint's diagnosis from the tick times, duties (f32 as logged, or f64), measured and
-/// k-step predicted angles.
-pub fn diagnose<D: Copy + Into<f64>>(
+/// k-step predicted angles; the joints side by side.
+pub fn diagnose<D: Copy + Into<f64> + Sync>(
     times_secs: &[f64],
     duty: [&[D]; JOINT_COUNT],
     measured: [&[f64]; JOINT_COUNT],
     predicted: [&[f64]; JOINT_COUNT],
 ) -> [JointDiagnosis; JOINT_COUNT] {
-    std::array::from_fn(|j| {
-        let (q, p, d) = (measured[j], predicted[j], duty[j]);
-        let r: Vec<f64> = p.iter().zip(q).map(|(a, b)| a - b).collect();
-        let v = derivative(times_secs, q, VELOCITY_HALF_WIDTH, false);
-        let acc = derivative(times_secs, q, ACCELERATION_HALF_WIDTH, true);
-        let sign: Vec<f64> = v
-            .iter()
-            .map(|&w| {
-                if w.abs() < LOW_SPEED_RAD_S && w != 0.0 {
-                    w.signum()
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        let shifted: Vec<f64> = (0..d.len())
-            .map(|k| {
-                let back = times_secs.partition_point(|&t| t < times_secs[k] - DUTY_SHIFT_SECS);
-                d[k].into() - d[back.min(k)].into()
-            })
-            .collect();
-        let correlations = Correlations {
-            low_speed_sign: correlation(&r, &sign),
-            velocity: correlation(&r, &v),
-            position: correlation(&r, q),
-            shifted_duty: correlation(&r, &shifted),
-            acceleration: correlation(&r, &acc),
-        };
-        let strongest = correlations
-            .named()
-            .into_iter()
-            .filter(|(_, c)| c.abs() >= DIAGNOSIS_CORRELATION)
-            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-            .map(|(name, _)| name);
-        let autocorrelation = autocorrelation(&r, MAX_LAG_TICKS);
-        let white_band = 1.96 / (r.len().max(1) as f64).sqrt();
-        let outside = autocorrelation
-            .iter()
-            .filter(|c| c.abs() > white_band)
-            .count();
-        JointDiagnosis {
-            correlations,
-            strongest,
-            diagnosis: sentence(strongest).to_string(),
-            lags_outside_band: outside as f64 / autocorrelation.len().max(1) as f64,
-            autocorrelation,
-            white_band,
-        }
-    })
+    use rayon::prelude::*;
+    let joints: Vec<JointDiagnosis> = (0..JOINT_COUNT)
+        .into_par_iter()
+        .map(|j| {
+            let signals = Signals {
+                times_secs,
+                duty: duty[j],
+                measured: measured[j],
+                predicted: predicted[j],
+            };
+            diagnose_joint(&signals)
+        })
+        .collect();
+    let mut joints = joints.into_iter();
+    std::array::from_fn(|_| joints.next().expect("one diagnosis per joint"))
+}
+
+fn diagnose_joint<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> JointDiagnosis {
+    let (correlations, autocorrelation) = joint_sums(signals);
+    let strongest = correlations
+        .named()
+        .into_iter()
+        .filter(|(_, c)| c.abs() >= DIAGNOSIS_CORRELATION)
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+        .map(|(name, _)| name);
+    let white_band = 1.96 / (signals.len().max(1) as f64).sqrt();
+    let outside = autocorrelation
+        .iter()
+        .filter(|c| c.abs() > white_band)
+        .count();
+    JointDiagnosis {
+        correlations,
+        strongest,
+        diagnosis: sentence(strongest).to_string(),
+        lags_outside_band: outside as f64 / autocorrelation.len().max(1) as f64,
+        autocorrelation,
+        white_band,
+    }
 }
 
 #[cfg(test)]
@@ -226,6 +320,105 @@ mod tests {
                 .collect()
         });
         (t, q, d)
+    }
+
+    /// The two-pass column code this file had before the sums were streamed (kept as written
+    /// then): the streamed sums must give its figures to the bit.
+    mod columns {
+        pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
+            let n = a.len().min(b.len());
+            if n < 2 {
+                return 0.0;
+            }
+            let (ma, mb) = (
+                a[..n].iter().sum::<f64>() / n as f64,
+                b[..n].iter().sum::<f64>() / n as f64,
+            );
+            let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+            for k in 0..n {
+                let (x, y) = (a[k] - ma, b[k] - mb);
+                sab += x * y;
+                saa += x * x;
+                sbb += y * y;
+            }
+            if saa > 0.0 && sbb > 0.0 && sab.is_finite() {
+                sab / (saa * sbb).sqrt()
+            } else {
+                0.0
+            }
+        }
+
+        pub fn autocorrelation(r: &[f64], max_lag: usize) -> Vec<f64> {
+            let n = r.len();
+            let mean = r.iter().sum::<f64>() / n.max(1) as f64;
+            let c: Vec<f64> = r.iter().map(|x| x - mean).collect();
+            let c0: f64 = c.iter().map(|x| x * x).sum();
+            (1..=max_lag.min(n.saturating_sub(1)))
+                .map(|lag| {
+                    if c0 > 0.0 {
+                        (0..n - lag).map(|k| c[k] * c[k + lag]).sum::<f64>() / c0
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        }
+    }
+
+    #[test]
+    fn the_streamed_sums_equal_the_column_code_bit_for_bit() {
+        for n in [0, 1, 2, 7, 49, 50, 51, 3000] {
+            let (t, q, d) = signals(n);
+            let p: [Vec<f64>; JOINT_COUNT] = std::array::from_fn(|j| {
+                q[j].iter()
+                    .enumerate()
+                    .map(|(k, x)| 1.002 * x + 1e-3 * ((k * 7 + j) as f64).sin())
+                    .collect()
+            });
+            let dg = diagnose(&t, view(&d), view(&q), view(&p));
+            for j in 0..JOINT_COUNT {
+                let r: Vec<f64> = p[j].iter().zip(&q[j]).map(|(a, b)| a - b).collect();
+                let v: Vec<f64> = (0..n)
+                    .map(|k| derivative(&t, &q[j], k, VELOCITY_HALF_WIDTH, false))
+                    .collect();
+                let acc: Vec<f64> = (0..n)
+                    .map(|k| derivative(&t, &q[j], k, ACCELERATION_HALF_WIDTH, true))
+                    .collect();
+                let sign: Vec<f64> = v
+                    .iter()
+                    .map(|&w| {
+                        if w.abs() < LOW_SPEED_RAD_S && w != 0.0 {
+                            w.signum()
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                let shifted: Vec<f64> = (0..n)
+                    .map(|k| {
+                        let back = t.partition_point(|&s| s < t[k] - DUTY_SHIFT_SECS);
+                        d[j][k] - d[j][back.min(k)]
+                    })
+                    .collect();
+                let c = &dg[j].correlations;
+                let got = [
+                    c.low_speed_sign,
+                    c.velocity,
+                    c.position,
+                    c.shifted_duty,
+                    c.acceleration,
+                ];
+                let want = [&sign, &v, &q[j], &shifted, &acc].map(|x| columns::correlation(&r, x));
+                assert_eq!(
+                    got.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "n {n} joint {j}"
+                );
+                let want = columns::autocorrelation(&r, MAX_LAG_TICKS);
+                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&dg[j].autocorrelation), bits(&want), "n {n} joint {j}");
+            }
+        }
     }
 
     #[test]
