@@ -152,6 +152,23 @@ impl Default for JointFriction {
 /// sign at 1.30).
 const MAX_STEP_OVER_STICK_TIME_CONSTANT: f64 = 1.25;
 
+/// Where tanh is ±1 to the last bit: 1 − tanh|x| ≈ 2·e^(−2|x|) is below half an ulp of 1
+/// (2^−54) from |x| = 19.06 on, and at 20 it is 8.5e−18. libm still evaluates an `expm1` up to
+/// |x| = 22, and a moving joint spends most of its time here (|q̇| above 1 rad/s at the default
+/// ω_s of 0.05 rad/s): tanh and its `expm1` were a seventh of the analyzer's time on an hour's
+/// sine recording.
+const TANH_SATURATED_ABOVE: f64 = 20.0;
+
+/// tanh(x), with the saturated range answered without libm: the same value to the bit
+/// (`tanh_is_one_to_the_bit_where_it_is_cut_short` checks it against libm).
+fn smooth_sign(x: f64) -> f64 {
+    if x.abs() >= TANH_SATURATED_ABOVE {
+        1f64.copysign(x)
+    } else {
+        x.tanh()
+    }
+}
+
 impl JointFriction {
     /// Below this speed a `Stiction` joint counts as at rest, and its friction may hold it
     /// against a load from either side, rad/s: 1e-6 rad/s (a residual velocity that
@@ -161,7 +178,7 @@ impl JointFriction {
 
     /// The smoothed sign tanh(q̇/ω_s).
     pub fn smooth_sign(&self, qd_rad_s: f64) -> f64 {
-        (qd_rad_s / self.smoothing_rad_s).tanh()
+        smooth_sign(qd_rad_s / self.smoothing_rad_s)
     }
 
     /// The Stribeck curve `g(q̇) = τ_c + (τ_s − τ_c)·exp(−(q̇/v_s)²)`, N·m: the magnitude of the
@@ -253,6 +270,24 @@ pub(crate) fn sign(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn tanh_is_one_to_the_bit_where_it_is_cut_short() {
+        // Every 2^-20 from 20 to 22 (where libm's own cut-off is) and a few beyond.
+        let mut x = TANH_SATURATED_ABOVE;
+        while x <= 30.0 {
+            for v in [x, -x] {
+                assert_eq!(smooth_sign(v).to_bits(), v.tanh().to_bits(), "x = {v}");
+            }
+            x += if x < 22.0 { 1.0 / 1048576.0 } else { 0.25 };
+        }
+        assert_eq!(smooth_sign(f64::INFINITY), 1.0);
+        assert_eq!(smooth_sign(f64::NEG_INFINITY), -1.0);
+        assert!(smooth_sign(f64::NAN).is_nan());
+        // Below the cut it is libm's tanh itself.
+        assert_eq!(smooth_sign(19.99).to_bits(), 19.99f64.tanh().to_bits());
+        assert!(smooth_sign(18.0) < 1.0);
+    }
+
     use super::*;
 
     #[test]
