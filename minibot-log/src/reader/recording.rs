@@ -139,7 +139,7 @@ impl Recording {
 
     fn read(
         path: &Path,
-        source: &mut impl Source,
+        source: &mut (impl Source + Send),
         options: ReadOptions,
     ) -> Result<Recording, ReadError> {
         let mut rec = Recording {

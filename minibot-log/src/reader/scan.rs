@@ -3,6 +3,7 @@
 //! needed, so a file cut off by a crash is read up to the cut.
 
 use std::path::Path;
+use std::sync::mpsc::{self, Receiver, SyncSender};
 
 use mcap::records::Record;
 
@@ -42,9 +43,14 @@ pub fn scan_records(
 }
 
 /// [`scan_records`] over any [`Source`]: the bytes in memory, or a file read record by record.
+///
+/// Two threads: this one visits the records in file order while a second one reads ahead,
+/// splits the records and opens the chunks (zstd and the CRC, a third of the read's time), at
+/// most [`CHUNKS_AHEAD`] chunks in front. Reading an hour at 1 kHz is mostly those two halves,
+/// and nothing else runs while it does.
 pub(crate) fn scan_source(
     path: &Path,
-    source: &mut impl Source,
+    source: &mut (impl Source + Send),
     visit: &mut dyn FnMut(Record<'_>) -> Result<(), ReadError>,
 ) -> Result<Scan, ReadError> {
     let io = |source| ReadError::Io {
@@ -52,16 +58,96 @@ pub(crate) fn scan_source(
         source,
     };
     let file_len = source.len();
-    let not_mcap = ReadError::NotMcap {
-        path: path.to_owned(),
-        length: file_len,
-    };
     if file_len < 8 || source.bytes(0, 8).map_err(io)? != mcap::MAGIC {
-        return Err(not_mcap);
+        return Err(ReadError::NotMcap {
+            path: path.to_owned(),
+            length: file_len,
+        });
     }
-    let mut scan = Scan::default();
+    std::thread::scope(|scope| {
+        let (items, arrived) = mpsc::sync_channel(CHUNKS_AHEAD);
+        let (spares, spare) = mpsc::channel();
+        let reader = scope.spawn(move || split_records(path, source, &items, &spare));
+        let mut scan = Scan::default();
+        // Ends when the reader is done (its sender dropped); leaving early (a visitor's error)
+        // drops the receiver, and the reader stops at its next send.
+        for item in arrived {
+            match item {
+                Item::Record(record) => visit(record)?,
+                Item::Chunk {
+                    inner,
+                    record,
+                    offset,
+                } => {
+                    if let Err(reason) = for_each_in_chunk(&inner, visit)? {
+                        scan.damage.push(Damage::ChunkContent {
+                            record,
+                            offset,
+                            reason,
+                        });
+                    }
+                    // The reader may be gone already: then the buffer is simply freed.
+                    let _ = spares.send(inner);
+                }
+                Item::Damage(damage) => scan.damage.push(damage),
+                Item::Footer => scan.has_footer = true,
+            }
+        }
+        let end = reader.join().expect("the record splitter does not panic")?;
+        // A file that stops cleanly between records but has no footer was cut off there too
+        // (kill -9 or a power cut right after a flush): what the writer held after it is lost.
+        if end.cut_at.is_some() || !scan.has_footer {
+            scan.damage.push(Damage::CutOff {
+                at_byte: end.cut_at.unwrap_or(end.offset),
+            });
+        }
+        Ok(scan)
+    })
+}
+
+/// Opened chunks the reader may hold ready before the visitor takes them (0.25 s of recording
+/// each at the recorder's defaults).
+const CHUNKS_AHEAD: usize = 4;
+
+/// What the record splitter hands the visiting thread, in file order.
+enum Item {
+    /// A top-level record other than a chunk, footer or data end.
+    Record(Record<'static>),
+    /// A chunk's content, opened and its CRC checked; the buffer goes back to the splitter.
+    Chunk {
+        inner: Vec<u8>,
+        record: u64,
+        offset: u64,
+    },
+    Damage(Damage),
+    Footer,
+}
+
+/// Where the splitter stopped.
+struct End {
+    /// The record the file was cut off at, if it was.
+    cut_at: Option<u64>,
+    /// The end of the last record read.
+    offset: u64,
+}
+
+/// Splits the records after the magic and opens the chunks, sending each to `items`. Stops at
+/// the file's end, at a cut, or when the receiver is gone.
+fn split_records(
+    path: &Path,
+    source: &mut impl Source,
+    items: &SyncSender<Item>,
+    spares: &Receiver<Vec<u8>>,
+) -> Result<End, ReadError> {
+    let io = |source| ReadError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let file_len = source.len();
     let mut cut_at: Option<u64> = None;
     let mut chunks = ChunkOpener::default();
+    // `false` from a send: the visitor stopped (its error is the scan's result).
+    let send = |item| items.send(item).is_ok();
     // Top-level records are opcode (1 byte), length (8 bytes LE), body; split them here so every
     // offset is known and no declared length is trusted before it is checked against the file.
     let mut offset = 8u64;
@@ -102,49 +188,51 @@ pub(crate) fn scan_source(
                 });
             }
             Err(e) => {
-                scan.damage.push(Damage::BadRecord {
+                let damage = Damage::BadRecord {
                     record: index,
                     offset,
                     opcode: op,
                     reason: e.to_string(),
-                });
+                };
+                if !send(Item::Damage(damage)) {
+                    break;
+                }
                 offset += 9 + len;
                 index += 1;
                 continue;
             }
         };
-        match record {
+        let item = match record {
             Record::Chunk { header, data } => match chunks.open(&header, &data) {
-                Ok(inner) => {
-                    if let Err(reason) = for_each_in_chunk(inner, visit)? {
-                        scan.damage.push(Damage::ChunkContent {
-                            record: index,
-                            offset,
-                            reason,
-                        });
-                    }
+                Ok(opened) => {
+                    let mut inner = spares.try_recv().unwrap_or_default();
+                    inner.clear();
+                    inner.extend_from_slice(opened);
+                    Some(Item::Chunk {
+                        inner,
+                        record: index,
+                        offset,
+                    })
                 }
-                Err(fault) => scan.damage.push(Damage::BadChunk {
+                Err(fault) => Some(Item::Damage(Damage::BadChunk {
                     record: index,
                     offset,
                     start_nanos: header.message_start_time,
                     end_nanos: header.message_end_time,
                     fault,
-                }),
+                })),
             },
-            Record::Footer(_) => scan.has_footer = true,
-            Record::DataEnd(_) => {}
-            other => visit(other)?,
+            Record::Footer(_) => Some(Item::Footer),
+            Record::DataEnd(_) => None,
+            other => Some(Item::Record(other.into_owned())),
+        };
+        if let Some(item) = item
+            && !send(item)
+        {
+            break;
         }
         offset += 9 + len;
         index += 1;
     }
-    // A file that stops cleanly between records but has no footer was cut off there too (kill -9
-    // or a power cut right after a flush): what the writer held after it is lost.
-    if cut_at.is_some() || !scan.has_footer {
-        scan.damage.push(Damage::CutOff {
-            at_byte: cut_at.unwrap_or(offset),
-        });
-    }
-    Ok(scan)
+    Ok(End { cut_at, offset })
 }

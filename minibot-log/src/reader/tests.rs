@@ -426,3 +426,44 @@ fn a_bad_message_is_named_by_its_position_on_the_channel_not_its_sequence() {
     );
     assert_eq!(rec.ticks.len(), 4);
 }
+
+/// Regression for the read-ahead thread: a visitor that stops the scan mid-file gets its own
+/// error back (the reader, blocked on a full queue, is released rather than waited for), having
+/// seen every message before that point in file order and none after.
+#[test]
+fn a_visitor_that_stops_mid_file_ends_the_scan_with_its_error() {
+    // About 60 chunks: many more than the reader holds ready.
+    let bytes = synthetic(3000, 1024);
+    let mut log_times = Vec::new();
+    let result = scan_records(Path::new("stop.mcap"), &bytes, &mut |record| {
+        if let mcap::records::Record::Message { header, .. } = record {
+            log_times.push(header.log_time);
+            if log_times.len() == 1000 {
+                return Err(ReadError::Stopped {
+                    path: "stop.mcap".into(),
+                });
+            }
+        }
+        Ok(())
+    });
+    assert!(
+        matches!(result, Err(ReadError::Stopped { .. })),
+        "{result:?}"
+    );
+    assert_eq!(log_times.len(), 1000);
+    assert!(
+        log_times.windows(2).all(|w| w[0] < w[1]),
+        "out of file order"
+    );
+    // The whole scan, for comparison: the same first thousand.
+    let mut all = Vec::new();
+    scan_records(Path::new("all.mcap"), &bytes, &mut |record| {
+        if let mcap::records::Record::Message { header, .. } = record {
+            all.push(header.log_time);
+        }
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(all.len(), 3000);
+    assert_eq!(&all[..1000], &log_times[..]);
+}
