@@ -45,9 +45,9 @@ pub fn scan_records(
 /// [`scan_records`] over any [`Source`]: the bytes in memory, or a file read record by record.
 ///
 /// Two threads: this one visits the records in file order while a second one reads ahead,
-/// splits the records and opens the chunks (zstd and the CRC, a third of the read's time), at
-/// most [`CHUNKS_AHEAD`] chunks in front. Reading an hour at 1 kHz is mostly those two halves,
-/// and nothing else runs while it does.
+/// splits the records and opens the chunks (zstd and the CRC), handing them over in batches, at
+/// most [`BATCHES_AHEAD`] in front. Nothing else runs while a file is read, so the second core
+/// was idle.
 pub(crate) fn scan_source(
     path: &Path,
     source: &mut (impl Source + Send),
@@ -65,13 +65,19 @@ pub(crate) fn scan_source(
         });
     }
     std::thread::scope(|scope| {
-        let (items, arrived) = mpsc::sync_channel(CHUNKS_AHEAD);
+        let (batches, arrived) = mpsc::sync_channel(BATCHES_AHEAD);
         let (spares, spare) = mpsc::channel();
-        let reader = scope.spawn(move || split_records(path, source, &items, &spare));
+        let reader = scope.spawn(move || {
+            let mut batch = Batch::new(batches);
+            let end = split_records(path, source, &mut |item| batch.push(item), &spare);
+            // What was read before an error is visited before the error is seen.
+            batch.send();
+            end
+        });
         let mut scan = Scan::default();
         // Ends when the reader is done (its sender dropped); leaving early (a visitor's error)
         // drops the receiver, and the reader stops at its next send.
-        for item in arrived {
+        for item in arrived.into_iter().flatten() {
             match item {
                 Item::Record(record) => visit(record)?,
                 Item::Chunk {
@@ -105,9 +111,52 @@ pub(crate) fn scan_source(
     })
 }
 
-/// Opened chunks the reader may hold ready before the visitor takes them (0.25 s of recording
-/// each at the recorder's defaults).
-const CHUNKS_AHEAD: usize = 4;
+/// Batches the reader may hold ready before the visitor takes them.
+const BATCHES_AHEAD: usize = 2;
+/// A batch is sent once it holds this many opened bytes or items: one hand-over per ~16 of the
+/// recorder's 0.25 s chunks. (One per item, chunk or index record, cost more in thread wake-ups
+/// than the second thread saved: the read of an hour took 5 s instead of 2.3.)
+const BATCH_BYTES: usize = 1 << 20;
+const BATCH_ITEMS: usize = 256;
+
+/// Items gathered for one hand-over.
+struct Batch {
+    to: SyncSender<Vec<Item>>,
+    items: Vec<Item>,
+    bytes: usize,
+    /// The visitor has stopped (the receiver is gone).
+    closed: bool,
+}
+
+impl Batch {
+    fn new(to: SyncSender<Vec<Item>>) -> Self {
+        Batch {
+            to,
+            items: Vec::new(),
+            bytes: 0,
+            closed: false,
+        }
+    }
+
+    /// Adds an item; `false` once the visitor has stopped.
+    fn push(&mut self, item: Item) -> bool {
+        if let Item::Chunk { inner, .. } = &item {
+            self.bytes += inner.len();
+        }
+        self.items.push(item);
+        if self.bytes >= BATCH_BYTES || self.items.len() >= BATCH_ITEMS {
+            self.send();
+        }
+        !self.closed
+    }
+
+    fn send(&mut self) {
+        if !self.items.is_empty() && !self.closed {
+            self.closed = self.to.send(std::mem::take(&mut self.items)).is_err();
+        }
+        self.bytes = 0;
+    }
+}
 
 /// What the record splitter hands the visiting thread, in file order.
 enum Item {
@@ -131,12 +180,12 @@ struct End {
     offset: u64,
 }
 
-/// Splits the records after the magic and opens the chunks, sending each to `items`. Stops at
-/// the file's end, at a cut, or when the receiver is gone.
+/// Splits the records after the magic and opens the chunks, handing each to `send`. Stops at
+/// the file's end, at a cut, or when `send` says the visitor has stopped.
 fn split_records(
     path: &Path,
     source: &mut impl Source,
-    items: &SyncSender<Item>,
+    send: &mut dyn FnMut(Item) -> bool,
     spares: &Receiver<Vec<u8>>,
 ) -> Result<End, ReadError> {
     let io = |source| ReadError::Io {
@@ -146,8 +195,6 @@ fn split_records(
     let file_len = source.len();
     let mut cut_at: Option<u64> = None;
     let mut chunks = ChunkOpener::default();
-    // `false` from a send: the visitor stopped (its error is the scan's result).
-    let send = |item| items.send(item).is_ok();
     // Top-level records are opcode (1 byte), length (8 bytes LE), body; split them here so every
     // offset is known and no declared length is trusted before it is checked against the file.
     let mut offset = 8u64;
