@@ -223,13 +223,13 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
     }
     let mean_r = sum_r / n as f64;
     let mean_x = sum_x.map(|s| s / n as f64);
-    let (mut srr, mut c0) = (0.0, -0.0);
+    // Σ c², Pearson's and the autocorrelation's denominator alike.
+    let mut srr = 0.0;
     let (mut srx, mut sxx) = ([0.0; 5], [0.0; 5]);
     let mut autocorrelation = Autocorrelation::<MAX_LAG_TICKS>::new();
     for s in signals.samples() {
         let c = s.residual - mean_r;
         srr += c * c;
-        c0 += c * c;
         for i in 0..5 {
             let y = s.candidates[i] - mean_x[i];
             srx[i] += c * y;
@@ -251,7 +251,7 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
         shifted_duty: rho[3],
         acceleration: rho[4],
     };
-    (correlations, autocorrelation.finish(c0))
+    (correlations, autocorrelation.finish(srr))
 }
 
 /// Each joint's diagnosis from the tick times, duties (f32 as logged, or f64), measured and

@@ -270,6 +270,8 @@ pub(crate) fn sign(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn tanh_is_one_to_the_bit_where_it_is_cut_short() {
         // Every 2^-20 from 20 to 22 (where libm's own cut-off is) and a few beyond.
@@ -287,8 +289,6 @@ mod tests {
         assert_eq!(smooth_sign(19.99).to_bits(), 19.99f64.tanh().to_bits());
         assert!(smooth_sign(18.0) < 1.0);
     }
-
-    use super::*;
 
     #[test]
     fn names_round_trip_exactly() {
