@@ -91,8 +91,10 @@ pub struct RecordArgs {
     #[arg(long, default_value = "zero")]
     pub profile: String,
     /// Duty amplitude per joint, fraction of full duty: one value or three comma-separated.
-    #[arg(long, default_value = "0.2")]
-    pub amplitude: JointValues,
+    /// Default 0.2; for `sysid` the duty limit (0.6 unless the config or --max-duty lowers it):
+    /// what tells the motor's resistance from the bridge drop grows with duty × speed.
+    #[arg(long)]
+    pub amplitude: Option<JointValues>,
     /// Frequency per joint, Hz (sine, square, chirp start): one value or three.
     #[arg(long, default_value = "0.5")]
     pub frequency: JointValues,

@@ -11,8 +11,9 @@ use crate::protection::{CurrentGuard, ProtectionSettings, SoftLimits, StallSetti
 use crate::realtime::RealtimeRequest;
 use crate::sim::SimOptions;
 use crate::{
-    BackendKind, Config, ConfigError, JointCalibration, LoopSettings, NoRpiFeature, PidHold,
-    Profile, ProfileError, ProfileKind, RecordArgs, check_duty_limit, nominal_actuators, part_path,
+    BackendKind, Config, ConfigError, JOINT_COUNT, JointCalibration, LoopSettings, NoRpiFeature,
+    PidHold, Profile, ProfileError, ProfileKind, RecordArgs, check_duty_limit, nominal_actuators,
+    part_path,
 };
 
 /// Encoder resolution of the `--sim-ideal` leg, cycles per motor revolution.
@@ -24,6 +25,8 @@ pub const SIM_FIXED_START_MONOTONIC_NANOS: u64 = 1_000_000_000;
 
 /// How long an open-ended profile is assumed to last where it needs a length (the chirp's sweep).
 const DEFAULT_SWEEP_SECS: f64 = 10.0;
+/// `--amplitude` when not given, except for `sysid` (the duty limit).
+const DEFAULT_AMPLITUDE: f64 = 0.2;
 
 /// What is wrong with a request.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -198,9 +201,17 @@ impl RunPlan {
             args.chirp_to.0,
             args.duration.unwrap_or(DEFAULT_SWEEP_SECS),
         )?;
+        let amplitude = match (&args.amplitude, &kind) {
+            (Some(given), _) => given.0,
+            // The most the loop lets through: the back-EMF term that separates R from V_0 is
+            // |d|·q̇, and 30 s at 0.4 identified 5–8 of the 15 drive parameters on seeds where
+            // the duty limit gave 10–13 (docs/sysid.md). The soft limits still hold the leg.
+            (None, ProfileKind::Sysid) => [duty_limit; JOINT_COUNT],
+            (None, _) => [DEFAULT_AMPLITUDE; JOINT_COUNT],
+        };
         let profile = Profile {
             kind,
-            amplitude: args.amplitude.0,
+            amplitude,
             frequency_hz: args.frequency.0,
         };
         if profile.drives() && args.duration.is_none() && !args.until_stopped {
@@ -381,6 +392,30 @@ mod tests {
         assert_eq!(p.loop_settings.duty_limit, 0.6);
         assert_eq!(p.stuck_grace, Duration::from_secs(2));
         assert!(!p.live());
+    }
+
+    #[test]
+    fn sysid_drives_at_the_duty_limit_unless_an_amplitude_is_given() {
+        let amplitude = |line: &[&str]| plan(line).unwrap().profile.amplitude;
+        let sysid = ["--profile", "sysid", "--duration", "30"];
+        assert_eq!(
+            amplitude(&sysid),
+            [0.6; 3],
+            "the default config's duty limit"
+        );
+        assert_eq!(
+            amplitude(&[&sysid[..], &["--max-duty", "0.45"]].concat()),
+            [0.45; 3]
+        );
+        assert_eq!(
+            amplitude(&[&sysid[..], &["--amplitude", "0.3,0,0.2"]].concat()),
+            [0.3, 0.0, 0.2]
+        );
+        // Every other profile keeps the documented 0.2.
+        assert_eq!(
+            amplitude(&["--profile", "sine", "--duration", "1"]),
+            [0.2; 3]
+        );
     }
 
     #[test]
