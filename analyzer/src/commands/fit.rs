@@ -88,8 +88,9 @@ pub struct FitArgs {
     pub validation_horizon: f64,
 
     /// Measurements fitting the velocity at each restart, s.
-    #[arg(long, value_name = "SECS", default_value_t = FitOptions::default().state_fit_secs)]
-    pub state_fit: f64,
+    /// Default 0.1 with `--friction coulomb_viscous` (the default), else 0.05 (docs/sysid.md).
+    #[arg(long, value_name = "SECS")]
+    pub state_fit: Option<f64>,
 
     /// Largest relative standard error of a parameter reported as identifiable.
     #[arg(long, value_name = "FRACTION", default_value_t = FitOptions::default().solver.identifiable_rel_std)]
@@ -117,9 +118,27 @@ fn describe_validation(args: &FitArgs, data: &ReplayData, split_secs: f64) -> St
     }
 }
 
+/// `--state-fit` when not given. The restart velocity, fitted from 2 mrad counts, is an error in
+/// the variables: a model that damps it away faster predicts each window better, so over the
+/// analyzer's 0.05 s the fit leaned to a low R, a high V_0 and a low viscous friction. Over
+/// 0.1 s that velocity's variance is an eighth (∝ 1/T³): on ten sim-leg seeds no test uses, 30 s
+/// of `sysid` at the duty limit then identified 12–15 of the 15 drive parameters instead of
+/// 10–13. Not with breakaway friction: on the sim leg with stiction (tests/plant/test_fit.py,
+/// `--friction auto`) 0.1 s let the fit wander to a model 5× worse on the validation recording
+/// (3 of 15 identified), so the ladder and the breakaway levels keep 0.05 s.
+fn default_state_fit_secs(friction: FrictionChoice) -> f64 {
+    match friction {
+        FrictionChoice::Level(FrictionModel::CoulombViscous) => 0.1,
+        _ => FitOptions::default().state_fit_secs,
+    }
+}
+
 pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
-    super::check_prediction_window(args.horizon, args.state_fit)?;
-    super::check_prediction_window(args.validation_horizon, args.state_fit)?;
+    let state_fit_secs = args
+        .state_fit
+        .unwrap_or_else(|| default_state_fit_secs(args.friction));
+    super::check_prediction_window(args.horizon, state_fit_secs)?;
+    super::check_prediction_window(args.validation_horizon, state_fit_secs)?;
     if !(args.max_rel_std > 0.0) {
         bail!("--max-rel-std must be > 0, got {}", args.max_rel_std);
     }
@@ -173,7 +192,7 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
     let mut options = LadderOptions {
         fit: FitOptions {
             horizon_secs: args.horizon,
-            state_fit_secs: args.state_fit,
+            state_fit_secs,
             delay: !args.no_delay,
             ..FitOptions::default()
         },
@@ -271,4 +290,22 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
     } else {
         Outcome::DataLoss
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_fit_of_smooth_friction_alone_takes_the_longer_restart_fit() {
+        let smooth = FrictionChoice::Level(FrictionModel::CoulombViscous);
+        assert_eq!(default_state_fit_secs(smooth), 0.1);
+        for choice in [
+            FrictionChoice::Auto,
+            FrictionChoice::Level(FrictionModel::Stribeck),
+            FrictionChoice::Level(FrictionModel::Stiction),
+        ] {
+            assert_eq!(default_state_fit_secs(choice), 0.05, "{choice:?}");
+        }
+    }
 }

@@ -35,7 +35,8 @@ pub struct FitOptions {
     /// Restart interval of the k-step prediction that is fitted, s. Default 0.25 s: long enough
     /// for friction and inertia to show, short enough that a wrong start stays in the basin.
     pub horizon_secs: f64,
-    /// Measurements fitting each restart's velocity, s. Default 0.05 s.
+    /// Measurements fitting each restart's velocity, s. Default 0.05 s (`analyzer fit` takes
+    /// 0.1 s for a fit of `coulomb_viscous` alone: `commands/fit.rs`).
     pub state_fit_secs: f64,
     /// Estimate the actuation delay (else it keeps the start's). Default yes.
     pub delay: bool,

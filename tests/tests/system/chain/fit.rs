@@ -138,6 +138,55 @@ fn fit_recovers_the_plant_within_5_percent_and_predicts_another_recording_3x_bet
     );
 }
 
+/// Issue 13's count: of the 15 drive parameters (R, bridge drop, Coulomb, viscous, rotor inertia
+/// per joint), the ones the fit calls identifiable and that are within 5 % of the plant's.
+fn drive_parameters_identified_within_5_percent(fit: &serde_json::Value) -> Vec<String> {
+    const DRIVE: [&str; 5] = [
+        "motor.resistance_ohm",
+        "driver.drop_offset_v",
+        "friction.coulomb_nm",
+        "friction.viscous_nm_s_per_rad",
+        "motor.rotor_inertia_kg_m2",
+    ];
+    let drive: Vec<&serde_json::Value> = parameters(fit)
+        .iter()
+        .filter(|p| {
+            DRIVE
+                .iter()
+                .any(|d| p["key"].as_str().unwrap().ends_with(d))
+        })
+        .collect();
+    assert_eq!(drive.len(), 15, "{fit}");
+    drive
+        .iter()
+        .filter(|p| p["identifiable"] == true && p["error_pct"].as_f64().unwrap().abs() < 5.0)
+        .map(|p| p["key"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// 30 s of the `sysid` profile at its defaults (the duty limit) on a sim leg of seed 2 (seeds
+/// 11–20 are kept out of the tests for `scripts/sysid-seeds.py`, issue 13's "unseen seeds").
+#[test]
+fn thirty_seconds_of_sysid_identify_12_of_the_15_drive_parameters_within_5_percent() {
+    let dir = scratch("fit_sysid_30s");
+    let file = dir.join("sysid.mcap");
+    record(&file, 30.0, &["--profile", "sysid", "--seed", "2"]);
+    let masses = dir.join("masses.toml");
+    weighed_masses(&file, &masses);
+    let (fit, code) = fit_json(
+        &file,
+        &dir.join("params.toml"),
+        &["--params", masses.to_str().unwrap()],
+    );
+    assert_eq!(code, Some(0), "{fit}");
+    let identified = drive_parameters_identified_within_5_percent(&fit);
+    eprintln!(
+        "sysid 30 s, seed 2: {} of 15: {identified:?}",
+        identified.len()
+    );
+    assert!(identified.len() >= 12, "{} of 15: {fit}", identified.len());
+}
+
 #[test]
 fn a_recording_with_no_command_identifies_nothing_and_invents_no_drive() {
     let dir = scratch("fit_zero");
