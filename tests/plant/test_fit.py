@@ -56,10 +56,18 @@ def run(*args):
     return done.stdout
 
 
+# A fixed start, so the recordings repeat tick for tick. From the wall clock's start, the sim
+# leg's sample offsets came out 1 ns apart at 15 of 15 000 ticks between runs (the edge times'
+# rounding depends on the absolute time), and the `stiction` fit is sensitive enough to that to
+# move the sim leg's figures between CI runs (1.315e-3 to 1.440e-3 rad, 6 to 10 of 15).
+START_UNIX_NANOS = "1700000000000000000"
+
+
 def record(name, args):
     out = WORK / f"{name}.mcap"
     if not out.exists():
-        run(RECORDER, "--sim-fast", "--quiet", "--out", out, *args)
+        run(RECORDER, "--sim-fast", "--sim-start-unix-nanos", START_UNIX_NANOS, "--quiet",
+            "--out", out, *args)
     return out
 
 

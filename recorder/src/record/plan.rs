@@ -204,8 +204,9 @@ impl RunPlan {
         let amplitude = match (&args.amplitude, &kind) {
             (Some(given), _) => given.0,
             // The most the loop lets through: the back-EMF term that separates R from V_0 is
-            // |d|·q̇, and 30 s at 0.4 identified 5–8 of the 15 drive parameters on seeds where
-            // the duty limit gave 10–13 (docs/sysid.md). The soft limits still hold the leg.
+            // |d|·q̇. On ten seeds no test uses, 30 s at 0.4 identified 5–11 of the 15 drive
+            // parameters, at the duty limit 10–13 (12–15 with `analyzer fit`'s 0.1 s restart
+            // fit; docs/sysid.md). The soft limits still hold the leg.
             (None, ProfileKind::Sysid) => [duty_limit; JOINT_COUNT],
             (None, _) => [DEFAULT_AMPLITUDE; JOINT_COUNT],
         };
