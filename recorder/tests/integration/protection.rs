@@ -308,7 +308,15 @@ fn a_driving_profile_without_a_length_is_refused_and_until_stopped_allows_it() {
         .arg(dir.join("zero.mcap"))
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // The signals are routed before the file is created (record/run.rs), so once it exists
+    // SIGINT is a stop request. (A fixed 300 ms was too short under qemu on a loaded machine:
+    // SIGINT's default action ended the process before the handler was in.)
+    let file = dir.join("zero.mcap");
+    let start = std::time::Instant::now();
+    while !file.exists() && start.elapsed() < std::time::Duration::from_secs(30) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(file.exists(), "no {} 30 s after the start", file.display());
     // SAFETY: kill(2) on our own child.
     unsafe { libc::kill(zero.id() as i32, libc::SIGINT) };
     assert!(zero.wait().unwrap().success());
