@@ -20,25 +20,18 @@ import argparse
 import json
 import os
 import statistics
-import subprocess
 import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "plant"))
-from test_fit import drive_accuracy, truth  # noqa: E402  (the plant tests' own count)
+# The plant tests' own count, runner and masses file.
+from test_fit import drive_accuracy, run, truth, write_masses  # noqa: E402
 
 
 def seeds(text):
     first, _, last = text.partition("-")
     return list(range(int(first), int(last or first) + 1))
-
-
-def run(*args):
-    done = subprocess.run([str(a) for a in args], capture_output=True, text=True)
-    if done.returncode != 0:
-        sys.exit(f"sysid-seeds: {args[0]} failed ({done.returncode}): {done.stderr[-1500:]}")
-    return done.stdout
 
 
 def main():
@@ -66,9 +59,7 @@ def main():
             run(args.bin_dir / "recorder", "--backend", "sim", "--sim-fast", "--quiet",
                 "--seed", seed, "--out", recording, *record_args)
         t = truth(recording)
-        masses = work / f"seed{seed}.masses.toml"
-        masses.write_text("[leg]\n" + "".join(f"{k} = {float(t['leg.' + k])!r}\n"
-                                              for k in ("m1_kg", "m2_kg", "m3_kg")))
+        masses = write_masses(t, work / f"seed{seed}.masses.toml")
         result = json.loads(run(args.bin_dir / "analyzer", "fit", recording, "--params", masses,
                                 "--out", work / f"seed{seed}.params.toml", "--json",
                                 *args.fit_args))

@@ -92,13 +92,19 @@ def truth(path):
     raise AssertionError(f"{path}: no truth record")
 
 
+def write_masses(t, path):
+    """The plant's link masses from its truth record `t`, as a `--params` file at `path` (the
+    masses as weighed: the fit takes them as given); returns `path`."""
+    path.write_text("[leg]\n" + "".join(f"{k} = {float(t['leg.' + k])!r}\n"
+                                        for k in ("m1_kg", "m2_kg", "m3_kg")))
+    return path
+
+
 def fit(fit_file, score_file, name):
     """Fits `fit_file` (masses given from its truth), validated on `score_file`; returns the fit's
     JSON and the k-step RMSE of the fitted model on `score_file` over all joints, rad."""
     t = truth(fit_file)
-    masses = WORK / f"{name}.masses.toml"
-    masses.write_text("[leg]\n" + "".join(f"{k} = {float(t['leg.' + k])!r}\n"
-                                          for k in ("m1_kg", "m2_kg", "m3_kg")))
+    masses = write_masses(t, WORK / f"{name}.masses.toml")
     params = WORK / f"{name}.params.toml"
     stdout = run(ANALYZER, "fit", fit_file, "--validate", score_file, "--friction", "auto",
                  "--params", masses, "--out", params, "--json")

@@ -113,6 +113,20 @@ pub fn config_args(
     vec!["--config".into(), path.into_os_string()]
 }
 
+/// Calls `poll` every 10 ms until it gives a value, for up to `limit`; `None` if it never did.
+pub fn poll_until<T>(limit: std::time::Duration, mut poll: impl FnMut() -> Option<T>) -> Option<T> {
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(value) = poll() {
+            return Some(value);
+        }
+        if start.elapsed() > limit {
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
 /// Polls the sim pin log until every motor pin's last write is 0 (after `since`), up to
 /// `limit`; the time it took, or `None`.
 pub fn time_until_motors_off(

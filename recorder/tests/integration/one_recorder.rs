@@ -5,7 +5,7 @@ use crate::common::Log;
 use crate::common::*;
 
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use minibot_log::*;
 
@@ -27,17 +27,12 @@ fn spawn(dir: &std::path::Path, lock: &std::path::Path) -> std::process::Child {
 
 /// Waits until the file at `path` holds a pid (the recorder took its lock).
 fn wait_for_pid(path: &std::path::Path) -> u32 {
-    let start = Instant::now();
-    loop {
-        if let Some(pid) = std::fs::read_to_string(path)
+    poll_until(Duration::from_secs(20), || {
+        std::fs::read_to_string(path)
             .ok()
             .and_then(|t| t.trim().parse().ok())
-        {
-            return pid;
-        }
-        assert!(start.elapsed() < Duration::from_secs(20), "no lock taken");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    })
+    .expect("no lock taken")
 }
 
 #[test]

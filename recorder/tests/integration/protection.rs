@@ -312,11 +312,10 @@ fn a_driving_profile_without_a_length_is_refused_and_until_stopped_allows_it() {
     // SIGINT is a stop request. (A fixed 300 ms was too short under qemu on a loaded machine:
     // SIGINT's default action ended the process before the handler was in.)
     let file = dir.join("zero.mcap");
-    let start = std::time::Instant::now();
-    while !file.exists() && start.elapsed() < std::time::Duration::from_secs(30) {
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    assert!(file.exists(), "no {} 30 s after the start", file.display());
+    poll_until(std::time::Duration::from_secs(30), || {
+        file.exists().then_some(())
+    })
+    .unwrap_or_else(|| panic!("no {} 30 s after the start", file.display()));
     // SAFETY: kill(2) on our own child.
     unsafe { libc::kill(zero.id() as i32, libc::SIGINT) };
     assert!(zero.wait().unwrap().success());
