@@ -26,8 +26,10 @@ use minibot_log::JOINT_COUNT;
 use rayon::prelude::*;
 
 mod state_fit;
+mod tangent;
 
 use state_fit::StateFitCache;
+use tangent::Tangent;
 
 /// What the replay is given, in seconds from the first tick.
 pub struct ReplayInput<'a> {
@@ -126,7 +128,7 @@ pub fn replay_warm<M: LegModel + Sync>(
         }
     }
     // In window order (rayon's collect keeps it).
-    let fits: Vec<(Option<StateFitCache>, usize)> = parts
+    let fits: Vec<(Option<StateFitCache>, usize, usize)> = parts
         .into_par_iter()
         .map(|(w, s, mut out)| {
             let e = s + out[0].len();
@@ -148,13 +150,14 @@ pub fn replay_warm<M: LegModel + Sync>(
                 }
                 None => predict_window(plant, input, s, e, fit.state, options, write),
             }
-            (fit.cache, fit.simulations)
+            (fit.cache, fit.simulations, fit.tangent_simulations)
         })
         .collect();
     log::debug!(
-        "replay: {} windows, {} state-fit simulations",
+        "replay: {} windows, {} state-fit simulations ({} carrying the Jacobian)",
         fits.len(),
-        fits.iter().map(|f| f.1).sum::<usize>()
+        fits.iter().map(|f| f.1).sum::<usize>(),
+        fits.iter().map(|f| f.2).sum::<usize>()
     );
     let caches = fits.into_iter().map(|f| f.0).collect();
     (
@@ -219,14 +222,18 @@ impl Arrivals {
 /// most `max_step_secs` (a gap of hours between two ticks, a stalled recorder, is not worth a
 /// billion steps: at most 100 000), each with the duties that act during it blended by the time
 /// each acts; `arrivals` moves on with them.
+/// With `tangent`, ∂x/∂p is stepped along (`tangent.rs`).
 fn advance<M: LegModel>(
-    plant: &Plant<M>,
-    input: &ReplayInput<'_>,
+    Context {
+        plant,
+        input,
+        options,
+    }: Context<'_, M>,
     arrivals: &mut Arrivals,
     x: &State,
     (from, to): (f64, f64),
-    options: &ReplayOptions,
     duties: &mut Vec<(Vector3<f64>, f64)>,
+    mut tangent: Option<&mut Tangent>,
 ) -> State {
     const MAX_STEPS_PER_HOLD: f64 = 100_000.0;
     let t = input.hold_times_secs;
@@ -258,20 +265,63 @@ fn advance<M: LegModel>(
             arrivals.next += 1;
         }
         duties.push((arrivals.duty(input), (b - at) / (b - a)));
-        x = rk4_step(|_, x| plant.derivative_blended(x, duties), 0.0, &x, h);
+        let f = |x: &State| plant.derivative_blended(x, duties);
+        match tangent.as_deref_mut() {
+            None => x = rk4_step(|_, x| f(x), 0.0, &x, h),
+            Some(v) => {
+                // The same RK4 step (the same states to the bit); the flow's Jacobian at the
+                // second stage, the step's midpoint, by forward differences of f there.
+                let mut stage = 0;
+                let mut a = None;
+                x = rk4_step(
+                    |_, y| {
+                        let dy = f(y);
+                        stage += 1;
+                        if stage == 2 {
+                            a = Some(tangent::flow_jacobian(&f, y, &dy));
+                        }
+                        dy
+                    },
+                    0.0,
+                    &x,
+                    h,
+                );
+                if let Some(a) = a {
+                    tangent::propagate(&a, h, v);
+                }
+            }
+        }
     }
     x
 }
 
 /// Cubic Hermite interpolation of q between two states `span` apart, at `s` into the interval.
 fn hermite(a: &State, b: &State, span: f64, s: f64) -> Vector3<f64> {
+    let w = hermite_weights(span, s);
+    Vector3::from_fn(|j, _| w[0] * a[j] + w[1] * a[j + 3] + w[2] * b[j] + w[3] * b[j + 3])
+}
+
+/// The weights of q_a, q̇_a, q_b and q̇_b in [`hermite`]'s interpolant (linear in the states, so
+/// the same weights interpolate their tangents).
+fn hermite_weights(span: f64, s: f64) -> [f64; 4] {
     let u = (s / span).clamp(0.0, 1.0);
     let (u2, u3) = (u * u, u * u * u);
     let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
     let h10 = u3 - 2.0 * u2 + u;
     let h01 = -2.0 * u3 + 3.0 * u2;
     let h11 = u3 - u2;
-    Vector3::from_fn(|j, _| h00 * a[j] + h10 * span * a[j + 3] + h01 * b[j] + h11 * span * b[j + 3])
+    [h00, h10 * span, h01, h11 * span]
+}
+
+/// Row `j` of ∂q/∂p for [`hermite`]'s interpolant of joint `j` between states with tangents
+/// `va` and `vb`.
+fn hermite_tangent_row(
+    va: &Tangent,
+    vb: &Tangent,
+    w: &[f64; 4],
+    j: usize,
+) -> dynamics::nalgebra::SMatrix<f64, 1, 6> {
+    va.row(j) * w[0] + va.row(j + 3) * w[1] + vb.row(j) * w[2] + vb.row(j + 3) * w[3]
 }
 
 /// Predicts ticks `s..e` from state `x0` at tick s, calling `emit(k, q_at_sample_times)` per tick.
@@ -287,13 +337,25 @@ fn predict_window<M: LegModel>(
     Predictor::start(plant, input, s, x0, options).run_to(e, emit);
 }
 
+/// What every step of a replay shares.
+struct Context<'a, M> {
+    plant: &'a Plant<M>,
+    input: &'a ReplayInput<'a>,
+    options: &'a ReplayOptions,
+}
+
+impl<M> Clone for Context<'_, M> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M> Copy for Context<'_, M> {}
+
 /// A prediction under way: the state at tick `k`'s sample time and what the ticks after it
 /// need (the previous state for joints sampled before the hold's start, the duties that have
 /// arrived). Stopped at some tick and run on, it gives exactly what one run gives.
 struct Predictor<'a, M> {
-    plant: &'a Plant<M>,
-    input: &'a ReplayInput<'a>,
-    options: &'a ReplayOptions,
+    context: Context<'a, M>,
     /// The next tick to emit.
     k: usize,
     /// The state at t_k.
@@ -303,7 +365,12 @@ struct Predictor<'a, M> {
     arrivals: Arrivals,
     /// Scratch for [`advance`]'s duties (no allocation per tick).
     duties: Vec<(Vector3<f64>, f64)>,
+    /// When the state fit asks for it: ∂x/∂p at t_k and at the previous tick (`tangent.rs`).
+    tangent: Option<(Tangent, Option<Tangent>)>,
 }
+
+/// ∂q/∂p at one tick's sample times: a row per joint.
+type TickTangent = dynamics::nalgebra::SMatrix<f64, 3, 6>;
 
 impl<'a, M: LegModel> Predictor<'a, M> {
     /// A prediction from state `x0` at tick `s`.
@@ -315,71 +382,135 @@ impl<'a, M: LegModel> Predictor<'a, M> {
         options: &'a ReplayOptions,
     ) -> Self {
         Self {
-            plant,
-            input,
-            options,
+            context: Context {
+                plant,
+                input,
+                options,
+            },
             k: s,
             x: x0,
             prev: None,
             // The duties that have reached the motors by t_s: with a delay, tick s−1's still acts.
             arrivals: Arrivals::at(input, s, options.delay_secs),
             duties: Vec::with_capacity(4),
+            tangent: None,
         }
+    }
+
+    /// As [`Predictor::start`], carrying ∂x/∂p from `v0` = ∂x0/∂p (see [`Predictor::run_tangent_to`]).
+    fn start_with_tangent(
+        plant: &'a Plant<M>,
+        input: &'a ReplayInput<'a>,
+        s: usize,
+        x0: State,
+        v0: Tangent,
+        options: &'a ReplayOptions,
+    ) -> Self {
+        Self {
+            tangent: Some((v0, None)),
+            ..Self::start(plant, input, s, x0, options)
+        }
+    }
+
+    /// Stops carrying the tangent: the rest of the window runs at a plain simulation's cost.
+    fn drop_tangent(&mut self) {
+        self.tangent = None;
     }
 
     /// Predicts the ticks up to `e` (exclusive), calling `emit(k, q_at_sample_times)` per tick.
     fn run_to(&mut self, e: usize, mut emit: impl FnMut(usize, Vector3<f64>)) {
-        let (plant, input, options) = (self.plant, self.input, self.options);
+        self.run_tangent_to(e, |k, q, _| emit(k, q));
+    }
+
+    /// As [`Predictor::run_to`], also giving ∂q/∂p at each tick's sample times (zeros when the
+    /// predictor was not started with a tangent).
+    fn run_tangent_to(
+        &mut self,
+        e: usize,
+        mut emit: impl FnMut(usize, Vector3<f64>, &TickTangent),
+    ) {
+        let context = self.context;
+        let input = context.input;
         let t = input.hold_times_secs;
         let n = input.len();
+        let mut rows = TickTangent::zeros();
         while self.k < e {
             let k = self.k;
             let x = self.x;
+            let mut v_next = self.tangent.map(|(v, _)| v);
             // The state at the end of this hold, if there is a next tick to hold until.
             let next = (k + 1 < n).then(|| {
                 advance(
-                    plant,
-                    input,
+                    context,
                     &mut self.arrivals,
                     &x,
                     (t[k], t[k + 1]),
-                    options,
                     &mut self.duties,
+                    v_next.as_mut(),
                 )
             });
             let (prev, arrivals) = (&self.prev, self.arrivals);
+            let tangent = self.tangent;
             let q = Vector3::from_fn(|j, _| {
                 let ts = input.sample_times_secs[j][k];
                 if ts == t[k] {
+                    if let Some((v, _)) = &tangent {
+                        rows.set_row(j, &v.row(j));
+                    }
                     x[j]
                 } else if ts > t[k] {
                     match &next {
-                        Some(b) => hermite(&x, b, t[k + 1] - t[k], ts - t[k])[j],
+                        Some(b) => {
+                            let w = hermite_weights(t[k + 1] - t[k], ts - t[k]);
+                            if let (Some((v, _)), Some(vb)) = (&tangent, &v_next) {
+                                rows.set_row(j, &hermite_tangent_row(v, vb, &w, j));
+                            }
+                            hermite(&x, b, t[k + 1] - t[k], ts - t[k])[j]
+                        }
                         // The last tick: its duty is held on, so integrate up to the sample.
                         None => {
                             let mut a = arrivals;
-                            advance(
-                                plant,
-                                input,
+                            let mut v = tangent.map(|(v, _)| v);
+                            let at_sample = advance(
+                                context,
                                 &mut a,
                                 &x,
                                 (t[k], ts),
-                                options,
                                 &mut Vec::new(),
-                            )[j]
+                                v.as_mut(),
+                            );
+                            if let Some(v) = &v {
+                                rows.set_row(j, &v.row(j));
+                            }
+                            at_sample[j]
                         }
                     }
                 } else {
                     match prev {
-                        Some((a, ta)) => hermite(a, &x, t[k] - ta, ts - ta)[j],
-                        None => x[j],
+                        Some((a, ta)) => {
+                            let w = hermite_weights(t[k] - ta, ts - ta);
+                            if let Some((v, Some(va))) = &tangent {
+                                rows.set_row(j, &hermite_tangent_row(va, v, &w, j));
+                            }
+                            hermite(a, &x, t[k] - ta, ts - ta)[j]
+                        }
+                        None => {
+                            if let Some((v, _)) = &tangent {
+                                rows.set_row(j, &v.row(j));
+                            }
+                            x[j]
+                        }
                     }
                 }
             });
-            emit(k, q);
+            emit(k, q, &rows);
             self.prev = Some((x, t[k]));
             if let Some(b) = next {
                 self.x = b;
+            }
+            if let (Some((v, prev_v)), Some(vb)) = (&mut self.tangent, v_next) {
+                *prev_v = Some(*v);
+                *v = vb;
             }
             self.k += 1;
         }
@@ -544,6 +675,76 @@ mod tests {
         assert!(
             without > 1e3 * with.max(1e-9),
             "without: worst {without:e} rad"
+        );
+    }
+
+    #[test]
+    fn the_carried_tangent_is_the_derivative_of_the_prediction() {
+        // Joint 1 read 0.7 ms after each hold starts and joint 2 0.5 ms before it (interpolated
+        // forward and back), a 0.6 ms delay (blended duties), and sub-steps of the 2 ms holds:
+        // every path of `run_tangent_to` against central differences of whole predictions.
+        let (times, duty, q) = synthetic(120, 0.002, Vector3::new(0.5, -1.0, 2.0));
+        let late: Vec<f64> = times.iter().map(|t| t + 0.0007).collect();
+        let early: Vec<f64> = times.iter().map(|t| t - 0.0005).collect();
+        let input = ReplayInput {
+            hold_times_secs: &times,
+            duty: [&duty[0], &duty[1], &duty[2]],
+            sample_times_secs: [&times, &late, &early],
+            measured_q_rad: [&q[0], &q[1], &q[2]],
+        };
+        let p = plant();
+        let (s, e) = (10, 60);
+        let x0 =
+            LegState::new(Vector3::new(0.2, -0.3, 0.4), Vector3::new(0.5, -1.0, 2.0)).to_vector();
+        // The worst difference over ticks, joints and unknowns, in units of its column's largest
+        // entry, at RK4 steps of `max_step_secs`.
+        let worst_at = |max_step_secs: f64| {
+            let options = ReplayOptions {
+                delay_secs: 0.0006,
+                horizon_secs: None,
+                state_fit_secs: 0.05,
+                max_step_secs,
+            };
+            let predict = |x: State| {
+                let mut out = Vec::new();
+                Predictor::start(&p, &input, s, x, &options).run_to(e, |_, q| out.push(q));
+                out
+            };
+            let mut carried = Vec::new();
+            let mut predictor =
+                Predictor::start_with_tangent(&p, &input, s, x0, Tangent::identity(), &options);
+            predictor.run_tangent_to(e, |_, _, rows| carried.push(*rows));
+            // Not trivially right: the tangent has moved away from the identity.
+            assert!(carried.last().unwrap()[(0, 3)] > 1e-2);
+            let mut worst: f64 = 0.0;
+            for c in 0..6 {
+                let h = 1e-6;
+                let (mut up, mut down) = (x0, x0);
+                up[c] += h;
+                down[c] -= h;
+                let (qu, qd) = (predict(up), predict(down));
+                for (i, rows) in carried.iter().enumerate() {
+                    let scale = rows.column(c).amax().max(1e-3);
+                    for j in 0..JOINT_COUNT {
+                        let differenced = (qu[i][j] - qd[i][j]) / (2.0 * h);
+                        worst = worst.max((rows[(j, c)] - differenced).abs() / scale);
+                    }
+                }
+            }
+            worst
+        };
+        // ∂f/∂x frozen at each step's midpoint: second order in the step (measured when
+        // written: 6.3e-3 at 2 ms, 2.9e-4 at 1 ms, 7.5e-5 at 0.5 ms, 1.9e-5 at 0.25 ms).
+        let (at_1ms, at_half_ms, at_quarter_ms) =
+            (worst_at(1e-3), worst_at(5e-4), worst_at(2.5e-4));
+        assert!(at_1ms < 1e-3, "1 ms: {at_1ms:e}");
+        assert!(
+            at_half_ms < at_1ms / 3.0,
+            "{at_half_ms:e} against {at_1ms:e}"
+        );
+        assert!(
+            at_quarter_ms < at_half_ms / 3.0,
+            "{at_quarter_ms:e} against {at_half_ms:e}"
         );
     }
 

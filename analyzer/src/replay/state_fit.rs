@@ -2,8 +2,8 @@
 //! when joints are sampled away from the hold's start, angle offsets) fitted so the model
 //! reproduces the first `state_fit_secs` of measurements.
 //!
-//! Least squares in p = [v; Δq], x0 = [q_read + Δq; v], by Gauss-Newton with a forward-difference
-//! Jacobian and Levenberg-Marquardt damping when a step fails:
+//! Least squares in p = [v; Δq], x0 = [q_read + Δq; v], by Gauss-Newton with Levenberg-Marquardt
+//! damping when a step fails:
 //!
 //! ```text
 //! r(p)_k,j = q̂_j(ts_jk; x0(p)) − q_meas,jk          (ticks s..=fit_end, every joint)
@@ -13,15 +13,22 @@
 //! Differentiating quantised angles directly would put an error of several counts per tick into
 //! the velocity, and differences across held commands are biased by the jumps in acceleration.
 //! The fit's last accepted simulation is handed back to the replay, which runs the window on
-//! from it (the fit window is not simulated twice). Tried and dropped for speed: Broyden's
-//! rank-one update in place of the second finite-difference Jacobian, or on top of it (1.5× and
-//! 1.3× the simulations on a 300 s, 1 kHz sine recording; docs/analyzer.md lists the rest).
+//! from it (the fit window is not simulated twice).
+//!
+//! The Jacobian is computed at the start, after the first accepted step, and again only when a
+//! step with the one in hand fails. Where the plant's f is smooth it is carried along a
+//! simulation (`tangent.rs`: one simulation at ~3× the cost of a plain one, instead of one per
+//! unknown); with a stick-slip joint it is forward differences of whole simulations. Tried and
+//! dropped for speed: Broyden's rank-one update in place of the second Jacobian, or on top of it
+//! (1.5× and 1.3× the simulations on a 300 s, 1 kHz sine recording); a fresh carried Jacobian at
+//! every step (plain Gauss-Newton: 11.5 carried simulations per window, no faster, as the steps
+//! still converge linearly there); docs/analyzer.md lists the rest.
 
 use dynamics::nalgebra::SVector;
 use dynamics::{LegModel, LegState, Plant, Vector3};
 use minibot_log::JOINT_COUNT;
 
-use super::{Predictor, ReplayInput, ReplayOptions, State, WARM_STATE_FITS};
+use super::{Predictor, ReplayInput, ReplayOptions, State, Tangent, WARM_STATE_FITS};
 use crate::least_squares;
 
 /// A fit's solution and its last Jacobian, for a warm start (see `WarmStart`).
@@ -43,6 +50,8 @@ pub(super) struct StateFit<'a, M> {
     pub resume: Option<(Predictor<'a, M>, Vec<Vector3<f64>>)>,
     /// Simulations of the fit window run (residuals and Jacobian columns).
     pub simulations: usize,
+    /// Of those, simulations that carried the Jacobian along (`tangent.rs`).
+    pub tangent_simulations: usize,
 }
 
 /// The state at tick `s`, fitted so the model reproduces the measurements of the next
@@ -68,6 +77,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
             cache: None,
             resume: None,
             simulations: 0,
+            tangent_simulations: 0,
         };
     };
     let offset = (0..JOINT_COUNT).any(|j| input.sample_times_secs[j][s] != t[s]);
@@ -85,6 +95,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
         .to_vector()
     };
     let simulations = std::cell::Cell::new(0);
+    let tangent_simulations = std::cell::Cell::new(0);
     // The residuals, the predictor stopped after the fit window and the angles it emitted.
     let simulate = |p: &SVector<f64, 6>| {
         simulations.set(simulations.get() + 1);
@@ -100,6 +111,37 @@ pub(super) fn initial_state<'a, M: LegModel>(
         });
         (r, (predictor, emitted))
     };
+    // The residuals, the run and their Jacobian from one simulation carrying ∂x/∂p
+    // (`tangent.rs`): ∂x0/∂v = [0; I], ∂x0/∂Δq = [I; 0].
+    let simulate_tangent = |p: &SVector<f64, 6>| {
+        simulations.set(simulations.get() + 1);
+        tangent_simulations.set(tangent_simulations.get() + 1);
+        let rows = (fit_end - s + 1 - usize::from(!offset)) * JOINT_COUNT;
+        let mut r = Vec::with_capacity(rows);
+        let mut jac: Vec<Vec<f64>> = (0..unknowns).map(|_| Vec::with_capacity(rows)).collect();
+        let mut emitted = Vec::with_capacity(fit_end - s + 1);
+        let v0 = Tangent::from_fn(|row, c| {
+            let of_v = c < 3 && row == c + 3;
+            let of_offset = c >= 3 && row == c - 3;
+            if of_v || of_offset { 1.0 } else { 0.0 }
+        });
+        let mut predictor =
+            Predictor::start_with_tangent(plant, input, s, start_state(p), v0, options);
+        predictor.run_tangent_to(fit_end + 1, |k, q, dq_dp| {
+            emitted.push(q);
+            if k > s || offset {
+                let m = input.measured(k);
+                for j in 0..JOINT_COUNT {
+                    r.push(q[j] - m[j]);
+                    for (c, column) in jac.iter_mut().enumerate() {
+                        column.push(dq_dp[(j, c)]);
+                    }
+                }
+            }
+        });
+        predictor.drop_tangent();
+        (r, (predictor, emitted), jac)
+    };
     let columns: Vec<usize> = (0..unknowns).collect();
     let jacobian = |p: &SVector<f64, 6>, r0: &[f64]| -> Vec<Vec<f64>> {
         least_squares::jacobian_columns(
@@ -109,6 +151,17 @@ pub(super) fn initial_state<'a, M: LegModel>(
             |_, v| 1e-6 * v.abs().max(1.0),
             |x| Some(simulate(&SVector::<f64, 6>::from_column_slice(x)).0),
         )
+    };
+    // A simulation and its Jacobian: carried along it where f is smooth, else (a stick-slip
+    // joint) from finite differences of whole simulations, which see each step's average.
+    let tangent = plant.max_rk4_step_secs().is_none();
+    let simulate_with_jacobian = |p: &SVector<f64, 6>| {
+        if tangent {
+            return simulate_tangent(p);
+        }
+        let (r, run) = simulate(p);
+        let jac = jacobian(p, &r);
+        (r, run, jac)
     };
     let sum_sq = least_squares::sum_of_squares;
     // `fresh`: the Jacobian is a finite-difference one at the current p. Warm, the solution and
@@ -122,8 +175,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
             // p = [v; Δq]: start from the chord over the fit window and the readings.
             let mut p = SVector::<f64, 6>::zeros();
             p.fixed_rows_mut::<3>(0).copy_from(&chord);
-            let (r0, run) = simulate(&p);
-            let jac = jacobian(&p, &r0);
+            let (r0, run, jac) = simulate_with_jacobian(&p);
             (p, (r0, run), jac, true, false)
         }
     };
@@ -149,7 +201,15 @@ pub(super) fn initial_state<'a, M: LegModel>(
             break;
         }
         let small = step.amax() < 1e-8 * scale;
-        let (r, trial_run) = simulate(&trial);
+        // The first trial is nearly always accepted, and its Jacobian is wanted then: carried
+        // along, it costs less than a second simulation of the trial.
+        let (r, trial_run, trial_jac) = if tangent && !second {
+            let (r, run, jac) = simulate_tangent(&trial);
+            (r, run, Some(jac))
+        } else {
+            let (r, run) = simulate(&trial);
+            (r, run, None)
+        };
         let s_trial = sum_sq(&r);
         if s_trial <= s0 {
             p = trial;
@@ -159,7 +219,10 @@ pub(super) fn initial_state<'a, M: LegModel>(
             lambda = if lambda < 1e-6 { 0.0 } else { lambda / 10.0 };
             fresh = false;
             if !second {
-                jac = jacobian(&p, &r0);
+                jac = match trial_jac {
+                    Some(jac) => jac,
+                    None => jacobian(&p, &r0),
+                };
                 fresh = true;
                 second = true;
             }
@@ -171,7 +234,12 @@ pub(super) fn initial_state<'a, M: LegModel>(
             // of them there and moved the report's numbers by at most 1.5e-6 of themselves.
             break;
         } else if !fresh {
-            jac = jacobian(&p, &r0);
+            if tangent {
+                // The same residuals and run to the bit, now with their Jacobian.
+                (r0, run, jac) = simulate_tangent(&p);
+            } else {
+                jac = jacobian(&p, &r0);
+            }
             fresh = true;
         } else if lambda >= 1e3 {
             break;
@@ -186,5 +254,6 @@ pub(super) fn initial_state<'a, M: LegModel>(
         cache: WARM_STATE_FITS.then_some(StateFitCache { p, jac }),
         resume: Some(run),
         simulations: simulations.get(),
+        tangent_simulations: tangent_simulations.get(),
     }
 }
