@@ -19,7 +19,12 @@ default 1 min, 10 min, 1 h, 4 h), with ticks/s and peak RSS per tick.
     scripts/bench-hour.py [--runs 3] [--secs 3600] [--lengths 60,600,3600,14400] [--no-build]
 
 Files go to target/bench-hour/ (reused when present: delete them after a format change).
-`--bin-dir DIR` runs the binaries in DIR instead (a before/after on one machine).
+`--bin-dir DIR` runs the binaries in DIR instead. `--before DIR` also runs DIR's analyzer (an
+earlier build) beside this one's (after it in odd runs, before it in even ones), json and save,
+in every run, and prints the ratios
+this / before of each run's neighbouring pair and their medians: on a machine whose speed drifts
+between runs, only neighbours compare. The python / this ratio is likewise taken per run (the
+baseline runs right after the analyzer), then the median.
 """
 import argparse
 import os
@@ -110,6 +115,8 @@ def main():
     ap.add_argument("--no-build", action="store_true")
     ap.add_argument("--bin-dir", help="take recorder and analyzer from here (e.g. a copy of an "
                     "earlier build, for a before/after; implies --no-build)")
+    ap.add_argument("--before", help="an earlier build's bin dir, run beside this one in every "
+                    "run (per-run ratios this / before)")
     ap.add_argument("--dir", default=os.path.join(ROOT, "target", "bench-hour"),
                     help="where the recordings go (one per length, reused)")
     a = ap.parse_args()
@@ -125,14 +132,25 @@ def main():
     print(f"{path}: {size / 1e6:.1f} MB, {size / ticks:.1f} B/tick, {a.runs} runs "
           f"(json, save, python in turn); load average {os.getloadavg()[0]:.1f}")
     results = {"json": [], "save": [], "python": []}
+    before = {"json": [], "save": []}
     for i in range(a.runs):
         for mode in ("json", "save"):
+            # With --before, the pair's order alternates between runs: the first command after
+            # the Python baseline (1.5 GB) finds less of the file in the page cache.
+            if a.before and i % 2 == 1:
+                before[mode].append(analyzer(a.before, path, mode))
             results[mode].append(analyzer(target, path, mode))
+            if a.before and i % 2 == 0:
+                before[mode].append(analyzer(a.before, path, mode))
         wall, rss, line, cpu = python_baseline(path)
         results["python"].append((wall, rss, {"cpu (user+sys)": cpu}))
         j, s = results["json"][-1], results["save"][-1]
         print(f"  run {i + 1}: json {j[0]:.2f} s {j[1]:.0f} MiB | save {s[0]:.2f} s {s[1]:.0f} MiB | "
               f"python {wall:.2f} s {rss:.0f} MiB ({line})")
+        if a.before:
+            bj, bs = before["json"][-1], before["save"][-1]
+            print(f"         before: json {bj[0]:.2f} s {bj[1]:.0f} MiB | "
+                  f"save {bs[0]:.2f} s {bs[1]:.0f} MiB")
 
     wall = {k: med([r[0] for r in v]) for k, v in results.items()}
     rss = {k: med([r[1] for r in v]) for k, v in results.items()}
@@ -142,9 +160,22 @@ def main():
     for k in ("json", "save", "python"):
         print(f"| {k} | {wall[k]:.2f} | {rss[k]:.0f} | {ticks / wall[k] / 1e6:.2f} | "
               f"{wall['python'] / wall[k]:.1f}x |")
+    per_run = {k: med([p[0] / r[0] for p, r in zip(results["python"], results[k])])
+               for k in ("json", "save")}
+    print(f"python / this per run, median: json {per_run['json']:.1f}x, save {per_run['save']:.1f}x")
+    if a.before:
+        print(f"this / before ({a.before}), per run, json and save right after each other:")
+        print("| command | wall ratios | median | CPU ratios | median |")
+        print("|---|---|---|---|---|")
+        for k in ("json", "save"):
+            walls = [r[0] / b[0] for r, b in zip(results[k], before[k])]
+            cpus = [r[2]["cpu (user+sys)"] / b[2]["cpu (user+sys)"]
+                    for r, b in zip(results[k], before[k])]
+            print(f"| {k} | {', '.join(f'{x:.3f}' for x in walls)} | {med(walls):.3f} "
+                  f"| {', '.join(f'{x:.3f}' for x in cpus)} | {med(cpus):.3f} |")
     goals = [
         ("json <= 2.5 s", wall["json"] <= 2.5),
-        ("json >= 20x python", wall["python"] / wall["json"] >= 20),
+        ("json >= 20x python", per_run["json"] >= 20),
         ("save <= 5 s", wall["save"] <= 5),
         ("save <= 512 MB", rss["save"] * 1024 * 1024 <= 512e6),
     ]
