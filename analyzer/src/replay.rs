@@ -189,8 +189,9 @@ pub fn window_starts(times: &[f64], horizon_secs: Option<f64>) -> Vec<usize> {
 type State = SVector<f64, 6>;
 
 /// Whether a [`WarmStart`] is used. Off: a warm state fit stops at a slightly different point
-/// than a cold one, and the fit's finite differences see that as noise in the objective (the
-/// ignored `noise_probe` in fit/objective.rs measures it); cold fits cost more but are smooth.
+/// than a cold one, and the fit's finite differences see that as noise in the objective (a
+/// probe measured it when this was written; it was a debugging harness and is gone, 4a99c14);
+/// cold fits cost more but are smooth.
 const WARM_STATE_FITS: bool = false;
 
 /// Which duty acts on the motors as time goes on: tick m's from t_m + δ (zero before tick 0's).

@@ -154,6 +154,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
     };
     // A simulation and its Jacobian: carried along it where f is smooth, else (a stick-slip
     // joint) from finite differences of whole simulations, which see each step's average.
+    // (Stick-slip joints are the only ones that limit the RK4 step.)
     let tangent = plant.max_rk4_step_secs().is_none();
     let simulate_with_jacobian = |p: &SVector<f64, 6>| {
         if tangent {
@@ -164,7 +165,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
         (r, run, jac)
     };
     let sum_sq = least_squares::sum_of_squares;
-    // `fresh`: the Jacobian is a finite-difference one at the current p. Warm, the solution and
+    // `fresh`: the Jacobian was computed at the current p. Warm, the solution and
     // Jacobian of a nearly equal model's replay are the start, and no Jacobian is computed until
     // a step with the cached one fails.
     let (mut p, (mut r0, mut run), mut jac, mut fresh, mut second) = match warm {
