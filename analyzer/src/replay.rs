@@ -345,6 +345,7 @@ struct Context<'a, M> {
     options: &'a ReplayOptions,
 }
 
+// By hand: a derive would ask for `M: Copy`, and only references are copied.
 impl<M> Clone for Context<'_, M> {
     fn clone(&self) -> Self {
         *self
@@ -450,8 +451,7 @@ impl<'a, M: LegModel> Predictor<'a, M> {
                     v_next.as_mut(),
                 )
             });
-            let (prev, arrivals) = (&self.prev, self.arrivals);
-            let tangent = self.tangent;
+            let (prev, arrivals, tangent) = (&self.prev, self.arrivals, &self.tangent);
             let q = Vector3::from_fn(|j, _| {
                 let ts = input.sample_times_secs[j][k];
                 if ts == t[k] {

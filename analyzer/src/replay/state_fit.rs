@@ -96,44 +96,36 @@ pub(super) fn initial_state<'a, M: LegModel>(
     };
     let simulations = std::cell::Cell::new(0);
     let tangent_simulations = std::cell::Cell::new(0);
-    // The residuals, the predictor stopped after the fit window and the angles it emitted.
-    let simulate = |p: &SVector<f64, 6>| {
+    // The residuals, the predictor stopped after the fit window and the angles it emitted; with
+    // `carry`, also their Jacobian, from the same simulation carrying ∂x/∂p (`tangent.rs`:
+    // ∂x0/∂v = [0; I], ∂x0/∂Δq = [I; 0]).
+    let simulate = |p: &SVector<f64, 6>, carry: bool| {
         simulations.set(simulations.get() + 1);
-        let mut r = Vec::with_capacity((fit_end - s + 1) * JOINT_COUNT);
-        let mut emitted = Vec::with_capacity(fit_end - s + 1);
-        let mut predictor = Predictor::start(plant, input, s, start_state(p), options);
-        predictor.run_to(fit_end + 1, |k, q| {
-            emitted.push(q);
-            if k > s || offset {
-                let m = input.measured(k);
-                r.extend((0..JOINT_COUNT).map(|j| q[j] - m[j]));
-            }
-        });
-        (r, (predictor, emitted))
-    };
-    // The residuals, the run and their Jacobian from one simulation carrying ∂x/∂p
-    // (`tangent.rs`): ∂x0/∂v = [0; I], ∂x0/∂Δq = [I; 0].
-    let simulate_tangent = |p: &SVector<f64, 6>| {
-        simulations.set(simulations.get() + 1);
-        tangent_simulations.set(tangent_simulations.get() + 1);
         let rows = (fit_end - s + 1 - usize::from(!offset)) * JOINT_COUNT;
         let mut r = Vec::with_capacity(rows);
-        let mut jac: Vec<Vec<f64>> = (0..unknowns).map(|_| Vec::with_capacity(rows)).collect();
         let mut emitted = Vec::with_capacity(fit_end - s + 1);
-        let v0 = Tangent::from_fn(|row, c| {
-            let of_v = c < 3 && row == c + 3;
-            let of_offset = c >= 3 && row == c - 3;
-            if of_v || of_offset { 1.0 } else { 0.0 }
+        let mut jac: Option<Vec<Vec<f64>>> = carry.then(|| {
+            tangent_simulations.set(tangent_simulations.get() + 1);
+            (0..unknowns).map(|_| Vec::with_capacity(rows)).collect()
         });
-        let mut predictor =
-            Predictor::start_with_tangent(plant, input, s, start_state(p), v0, options);
+        let mut predictor = match carry {
+            false => Predictor::start(plant, input, s, start_state(p), options),
+            true => {
+                let v0 = Tangent::from_fn(|row, c| {
+                    let of_v = c < 3 && row == c + 3;
+                    let of_offset = c >= 3 && row == c - 3;
+                    if of_v || of_offset { 1.0 } else { 0.0 }
+                });
+                Predictor::start_with_tangent(plant, input, s, start_state(p), v0, options)
+            }
+        };
         predictor.run_tangent_to(fit_end + 1, |k, q, dq_dp| {
             emitted.push(q);
             if k > s || offset {
                 let m = input.measured(k);
                 for j in 0..JOINT_COUNT {
                     r.push(q[j] - m[j]);
-                    for (c, column) in jac.iter_mut().enumerate() {
+                    for (c, column) in jac.iter_mut().flatten().enumerate() {
                         column.push(dq_dp[(j, c)]);
                     }
                 }
@@ -149,7 +141,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
             p.as_slice(),
             r0,
             |_, v| 1e-6 * v.abs().max(1.0),
-            |x| Some(simulate(&SVector::<f64, 6>::from_column_slice(x)).0),
+            |x| Some(simulate(&SVector::<f64, 6>::from_column_slice(x), false).0),
         )
     };
     // A simulation and its Jacobian: carried along it where f is smooth, else (a stick-slip
@@ -157,11 +149,8 @@ pub(super) fn initial_state<'a, M: LegModel>(
     // (Stick-slip joints are the only ones that limit the RK4 step.)
     let tangent = plant.max_rk4_step_secs().is_none();
     let simulate_with_jacobian = |p: &SVector<f64, 6>| {
-        if tangent {
-            return simulate_tangent(p);
-        }
-        let (r, run) = simulate(p);
-        let jac = jacobian(p, &r);
+        let (r, run, carried) = simulate(p, tangent);
+        let jac = carried.unwrap_or_else(|| jacobian(p, &r));
         (r, run, jac)
     };
     let sum_sq = least_squares::sum_of_squares;
@@ -170,7 +159,8 @@ pub(super) fn initial_state<'a, M: LegModel>(
     // a step with the cached one fails.
     let (mut p, (mut r0, mut run), mut jac, mut fresh, mut second) = match warm {
         Some(c) if WARM_STATE_FITS && c.jac.len() == unknowns => {
-            (c.p, simulate(&c.p), c.jac.clone(), false, true)
+            let (r0, run, _) = simulate(&c.p, false);
+            (c.p, (r0, run), c.jac.clone(), false, true)
         }
         _ => {
             // p = [v; Δq]: start from the chord over the fit window and the readings.
@@ -204,13 +194,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
         let small = step.amax() < 1e-8 * scale;
         // The first trial is nearly always accepted, and its Jacobian is wanted then: carried
         // along, it costs less than a second simulation of the trial.
-        let (r, trial_run, trial_jac) = if tangent && !second {
-            let (r, run, jac) = simulate_tangent(&trial);
-            (r, run, Some(jac))
-        } else {
-            let (r, run) = simulate(&trial);
-            (r, run, None)
-        };
+        let (r, trial_run, trial_jac) = simulate(&trial, tangent && !second);
         let s_trial = sum_sq(&r);
         if s_trial <= s0 {
             p = trial;
@@ -237,7 +221,7 @@ pub(super) fn initial_state<'a, M: LegModel>(
         } else if !fresh {
             if tangent {
                 // The same residuals and run to the bit, now with their Jacobian.
-                (r0, run, jac) = simulate_tangent(&p);
+                (r0, run, jac) = simulate_with_jacobian(&p);
             } else {
                 jac = jacobian(&p, &r0);
             }
