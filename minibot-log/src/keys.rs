@@ -9,6 +9,10 @@ pub const META_ROBOT: &str = "robot";
 pub const META_CALIBRATION: &str = "calibration";
 /// The sim plant's TRUE parameters (sim backend only).
 pub const META_SIM_TRUTH: &str = "sim_truth";
+/// An independent plant's parameters, as that plant writes them (tests/plant: the MuJoCo leg
+/// re-running a file, or in the loop with `recorder --sim-plant`). A string map the plant
+/// defines; the format reads no key of it.
+pub const META_PLANT_TRUTH: &str = "plant_truth";
 /// Written when the run ends (missing after a power cut / kill -9).
 pub const META_RUN_END: &str = "run_end";
 

@@ -6,7 +6,9 @@ use std::sync::Arc;
 
 use minibot_log::PwmKind;
 
-use crate::sim::{SimLeg, SimOptions, SimTruth, VirtualClock};
+use crate::sim::{
+    PLANT_PROTOCOL_VERSION, PlantHello, PlantProcess, SimLeg, SimOptions, SimTruth, VirtualClock,
+};
 use crate::{
     BridgeOutputs, Clock, Config, EncoderInput, HardwareError, JOINT_COUNT, MonotonicClock,
     MotorOutput, OffSwitch, monotonic_nanos,
@@ -80,6 +82,8 @@ pub struct SimSetup {
     pub pin_log: Option<File>,
     /// Test hook: the encoder read blocks forever this long after the first read.
     pub stall_after_nanos: Option<u64>,
+    /// `--sim-plant`: the leg's physics from this command's process ([`PlantProcess`]).
+    pub plant_command: Option<String>,
 }
 
 /// An opened backend.
@@ -138,7 +142,19 @@ pub fn open_backend(
         }
     }
     let truth = SimTruth::from_config(config, nominal_leg, sim.options);
-    let leg = SimLeg::new(config, truth);
+    let leg = match &sim.plant_command {
+        None => SimLeg::new(config, truth),
+        Some(command) => {
+            let hello = PlantHello {
+                protocol: PLANT_PROTOCOL_VERSION,
+                robot: crate::robot_record(config, &nominal_leg).to_metadata(),
+                pwm_frequency_hz: config.pwm_frequency_hz,
+                initial_q_rad: sim.options.initial_q_rad,
+            };
+            let (process, plant_truth) = PlantProcess::spawn(command, &hello)?;
+            SimLeg::with_process(config, truth, process, plant_truth)
+        }
+    };
     let second_log = match &sim.pin_log {
         Some(f) => Some(f.try_clone().map_err(|e| HardwareError::Unavailable {
             backend: "sim",

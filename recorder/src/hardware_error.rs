@@ -15,4 +15,7 @@ pub enum HardwareError {
     },
     #[error("encoder thread stopped: {0}")]
     EncoderThread(String),
+    /// The simulated leg's external plant (`--sim-plant`) failed.
+    #[error(transparent)]
+    PlantProcess(#[from] crate::sim::PlantProcessError),
 }

@@ -28,6 +28,7 @@ With `friction_law = smooth` (cross-checks against `dynamics`) the friction is i
 recorder's law F_c·tanh(q̇/ω_s), added to the passive force at every integrator stage.
 """
 
+import collections
 import math
 
 import mujoco
@@ -59,141 +60,174 @@ class LegPlant:
             pp.parse_range(p[pp.joint_key(j, "range_rad")], "range_rad") for j in range(pp.JOINTS)
         ]
 
+    def delay_nanos(self):
+        return int(round(self.p["delay_s"] * 1e9))
+
     def run(self, log_time_nanos, duty, q0_rad, counts_per_rad, encoder_inverted):
         """Encoder reads at `log_time_nanos` [ticks] (integer ns, any origin, increasing) for
         `duty` [ticks, joints] applied from the same times."""
-        p, m = self.p, self.model
-        d = mujoco.MjData(m)
-        d.qpos[:] = q0_rad
-        d.qvel[:] = 0.0
-        mujoco.mj_forward(m, d)
-        joints = range(pp.JOINTS)
         log_times = np.asarray(log_time_nanos, dtype=np.int64)
-        t0 = int(log_times[0])
-        reads_l = (log_times - t0).tolist()
-        arrivals = (log_times - t0) + int(round(p["delay_s"] * 1e9))
-        last = reads_l[-1]
-        events = np.unique(np.concatenate([log_times - t0, arrivals]))
-        events = events[events <= last].tolist()
-        arrivals_l = arrivals.tolist()
-        duties = [duty[:, j].astype(float).tolist() for j in joints]
-        cpr = [float(c) for c in counts_per_rad]
-        inverted = [bool(i) for i in encoder_inverted]
-
-        h_max = p["timestep_s"]
-        period = 1.0 / p["pwm_frequency_hz"]
-        phases = [p[pp.joint_key(j, "pwm_phase_s")] for j in joints]
-        drives = self.drives
-        dry = p["friction_law"] == "dry"
-        resolved = p["pwm"] == "resolved"
-        ratio = [p[pp.joint_key(j, "friction.static_ratio")] for j in joints]
-        v_s = [p[pp.joint_key(j, "friction.stribeck_speed_rad_s")] for j in joints]
-        kinetic = self.kinetic_nm
-        viscous = [p[pp.joint_key(j, "friction.viscous_nm_s_per_rad")] for j in joints]
-        limits = self.limits
-
+        reads_l = (log_times - int(log_times[0])).tolist()
+        duties = np.asarray(duty, dtype=float).tolist()
         n = len(reads_l)
         q_out = np.empty((n, pp.JOINTS))
         counts_out = np.empty((n, pp.JOINTS), dtype=np.int64)
         offsets_out = np.zeros((n, pp.JOINTS), dtype=np.int64)
-        next_read = 0
-        cell = [wire_count(q0_rad[j] * cpr[j], inverted[j]) for j in joints]
-        last_change_ns = [None, None, None]  # since the previous read
-        next_arrival = [0, 0, 0]
-        duty_now = [0.0, 0.0, 0.0]
-        contact = [0.0, 0.0, 0.0]
-        torque = [0.0, 0.0, 0.0]
-        friction = [0.0, 0.0, 0.0]
-        damping = [0.0, 0.0, 0.0]
-        steps = 0
+        delay = self.delay_nanos()
+        with LegStepper(self, q0_rad, counts_per_rad, encoder_inverted) as leg:
+            for k, read in enumerate(reads_l):
+                q_out[k], counts_out[k], offsets_out[k] = leg.read(read)
+                leg.schedule(read + delay, duties[k])
+            return PlantResult(counts_out, offsets_out, q_out, leg.contact, leg.steps)
 
-        if not dry:
-            smoothing = [p[pp.joint_key(j, "friction.smoothing_rad_s")] for j in joints]
+
+class LegStepper:
+    """The plant stepped from read to read, for a file's duties (`LegPlant.run`) or in the
+    recorder's loop (plant_server.py). Times are integer ns from the first read. `read(t)`
+    integrates to t and reads the encoders; `schedule(t, duty)` makes `duty` act from t (not
+    before the time reached). A context manager: the smooth friction law's MuJoCo callback is
+    global, and is set for the stepper's life."""
+
+    def __init__(self, plant, q0_rad, counts_per_rad, encoder_inverted):
+        p, m = plant.p, plant.model
+        self.plant, self.m = plant, m
+        self.d = mujoco.MjData(m)
+        self.d.qpos[:] = q0_rad
+        self.d.qvel[:] = 0.0
+        mujoco.mj_forward(m, self.d)
+        joints = range(pp.JOINTS)
+        self.cpr = [float(c) for c in counts_per_rad]
+        self.inverted = [bool(i) for i in encoder_inverted]
+        self.h_max = p["timestep_s"]
+        self.period = 1.0 / p["pwm_frequency_hz"]
+        self.phases = [p[pp.joint_key(j, "pwm_phase_s")] for j in joints]
+        self.dry = p["friction_law"] == "dry"
+        self.resolved = p["pwm"] == "resolved"
+        self.ratio = [p[pp.joint_key(j, "friction.static_ratio")] for j in joints]
+        self.v_s = [p[pp.joint_key(j, "friction.stribeck_speed_rad_s")] for j in joints]
+        self.viscous = [p[pp.joint_key(j, "friction.viscous_nm_s_per_rad")] for j in joints]
+        self.now = 0
+        self.previous_read = None
+        self.pending = collections.deque()  # (from ns, duty per joint), in time order
+        self.cell = [wire_count(q0_rad[j] * self.cpr[j], self.inverted[j]) for j in joints]
+        self.last_change_ns = [None, None, None]  # since the previous read
+        self.duty_now = [0.0, 0.0, 0.0]
+        self.contact = [0.0, 0.0, 0.0]
+        self.steps = 0
+        self.smoothing = None
+        if not self.dry:
+            self.smoothing = [p[pp.joint_key(j, "friction.smoothing_rad_s")] for j in joints]
+
+    def __enter__(self):
+        if not self.dry:
+            kinetic, smoothing = self.plant.kinetic_nm, self.smoothing
 
             def smooth_friction(_m, data):
-                for j in joints:
+                for j in range(pp.JOINTS):
                     data.qfrc_passive[j] -= kinetic[j] * math.tanh(data.qvel[j] / smoothing[j])
 
             mujoco.set_mjcb_passive(smooth_friction)
-        try:
-            for e, event in enumerate(events):
-                q = d.qpos.tolist()
-                if next_read < n and reads_l[next_read] == event:
-                    k = next_read
-                    for j in joints:
-                        q_out[k, j] = q[j]
-                        counts_out[k, j] = cell[j]
-                        if last_change_ns[j] is not None:
-                            # Strictly after the previous read, at or before this one.
-                            floor_ns = reads_l[k - 1] + 1 if k > 0 else event
-                            at = min(event, max(floor_ns, round(last_change_ns[j])))
-                            offsets_out[k, j] = at - event
-                        last_change_ns[j] = None
-                    next_read += 1
-                for j in joints:
-                    a_j = arrivals_l
-                    while next_arrival[j] < n and a_j[next_arrival[j]] <= event:
-                        duty_now[j] = duties[j][next_arrival[j]]
-                        next_arrival[j] += 1
-                if e + 1 == len(events):
-                    break
-                span = (events[e + 1] - event) * 1e-9
-                substeps = max(1, math.ceil(span / h_max - 1e-9))
-                h = span / substeps
-                m.opt.timestep = h
-                t = event * 1e-9
-                h_ns = h * 1e9
-                t_ns = float(event)
-                for _ in range(substeps):
-                    v = d.qvel.tolist()
-                    for j in joints:
-                        drv = drives[j]
-                        qd = v[j]
-                        emf = drv.back_emf_v(qd)
-                        i, slope = drv.off_current_a(emf)
-                        dj = duty_now[j]
-                        if dj != 0.0:
-                            on = pwm_on(t, t + h, abs(dj), period, phases[j]) if resolved \
-                                else abs(dj) * h
-                            if on > 0.0:
-                                i_on, di_on = drv.on_current_a(1.0 if dj > 0 else -1.0, emf)
-                                frac = on / h
-                                i = frac * i_on + (1.0 - frac) * i
-                                slope = frac * di_on + (1.0 - frac) * slope
-                        # The back-EMF's pull as a damping c, applied at every integrator stage.
-                        c = -drv.torque_per_a * drv.k * drv.n * slope
-                        torque[j] = drv.torque_per_a * i + c * qd
-                        damping[j] = viscous[j] + c
-                        if dry:
-                            x = qd / v_s[j]
-                            friction[j] = kinetic[j] * (1.0 + (ratio[j] - 1.0) * math.exp(-x * x))
-                    d.qfrc_applied[:] = torque
-                    m.dof_damping[:] = damping
-                    if dry:
-                        m.dof_frictionloss[:] = friction
-                    q_before = d.qpos.tolist()
-                    mujoco.mj_step(m, d)
-                    steps += 1
-                    t += h
-                    for j in joints:
-                        x_a, x_b = q_before[j] * cpr[j], d.qpos[j] * cpr[j]
-                        now = wire_count(x_b, inverted[j])
-                        if now != cell[j]:
-                            cell[j] = now
-                            crossed = last_boundary(x_a, x_b, inverted[j])
-                            frac = (crossed - x_a) / (x_b - x_a) if x_b != x_a else 1.0
-                            last_change_ns[j] = t_ns + h_ns * min(1.0, max(0.0, frac))
-                    t_ns += h_ns
-                    for j in joints:
-                        lim = limits[j]
-                        if lim is not None and not lim[0] <= d.qpos[j] <= lim[1]:
-                            contact[j] += h
-        finally:
-            if not dry:
-                mujoco.set_mjcb_passive(None)
-        if next_read < n:
-            raise RuntimeError(f"internal: reads left unvisited ({next_read} of {n})")
-        return PlantResult(counts_out, offsets_out, q_out, contact, steps)
+        return self
+
+    def __exit__(self, *_):
+        if not self.dry:
+            mujoco.set_mjcb_passive(None)
+
+    def schedule(self, at_nanos, duty):
+        self.pending.append((max(at_nanos, self.now), list(duty)))
+
+    def read(self, t_nanos):
+        """Integrates to `t_nanos` (≥ the time reached) and returns the true angles, the counts
+        and the sample offsets (the last count change since the previous read, minus t)."""
+        self.advance_to(t_nanos)
+        q = self.d.qpos.tolist()
+        counts = list(self.cell)
+        offsets = [0, 0, 0]
+        for j in range(pp.JOINTS):
+            if self.last_change_ns[j] is not None:
+                # Strictly after the previous read, at or before this one.
+                floor_ns = self.previous_read + 1 if self.previous_read is not None else t_nanos
+                at = min(t_nanos, max(floor_ns, round(self.last_change_ns[j])))
+                offsets[j] = at - t_nanos
+            self.last_change_ns[j] = None
+        self.previous_read = t_nanos
+        return q, counts, offsets
+
+    def advance_to(self, t_nanos):
+        """Integrates from the time reached to `t_nanos`, splitting at each scheduled duty's
+        start, so no MuJoCo step straddles a change of duty."""
+        if t_nanos < self.now:
+            raise ValueError(f"time goes back: {t_nanos} ns after {self.now} ns")
+        while True:
+            while self.pending and self.pending[0][0] <= self.now:
+                self.duty_now = self.pending.popleft()[1]
+            end = min(t_nanos, self.pending[0][0]) if self.pending else t_nanos
+            if end <= self.now:
+                return
+            self._integrate(self.now, end)
+            self.now = end
+
+    def _integrate(self, event, next_event):
+        """From `event` to `next_event` (ns) in equal MuJoCo steps of at most the timestep, the
+        duty held."""
+        m, d = self.m, self.d
+        joints = range(pp.JOINTS)
+        drives, kinetic = self.plant.drives, self.plant.kinetic_nm
+        cpr, inverted, limits = self.cpr, self.inverted, self.plant.limits
+        span = (next_event - event) * 1e-9
+        substeps = max(1, math.ceil(span / self.h_max - 1e-9))
+        h = span / substeps
+        m.opt.timestep = h
+        t = event * 1e-9
+        h_ns = h * 1e9
+        t_ns = float(event)
+        torque = [0.0, 0.0, 0.0]
+        friction = [0.0, 0.0, 0.0]
+        damping = [0.0, 0.0, 0.0]
+        for _ in range(substeps):
+            v = d.qvel.tolist()
+            for j in joints:
+                drv = drives[j]
+                qd = v[j]
+                emf = drv.back_emf_v(qd)
+                i, slope = drv.off_current_a(emf)
+                dj = self.duty_now[j]
+                if dj != 0.0:
+                    on = pwm_on(t, t + h, abs(dj), self.period, self.phases[j]) \
+                        if self.resolved else abs(dj) * h
+                    if on > 0.0:
+                        i_on, di_on = drv.on_current_a(1.0 if dj > 0 else -1.0, emf)
+                        frac = on / h
+                        i = frac * i_on + (1.0 - frac) * i
+                        slope = frac * di_on + (1.0 - frac) * slope
+                # The back-EMF's pull as a damping c, applied at every integrator stage.
+                c = -drv.torque_per_a * drv.k * drv.n * slope
+                torque[j] = drv.torque_per_a * i + c * qd
+                damping[j] = self.viscous[j] + c
+                if self.dry:
+                    x = qd / self.v_s[j]
+                    friction[j] = kinetic[j] * (1.0 + (self.ratio[j] - 1.0) * math.exp(-x * x))
+            d.qfrc_applied[:] = torque
+            m.dof_damping[:] = damping
+            if self.dry:
+                m.dof_frictionloss[:] = friction
+            q_before = d.qpos.tolist()
+            mujoco.mj_step(m, d)
+            self.steps += 1
+            t += h
+            for j in joints:
+                x_a, x_b = q_before[j] * cpr[j], d.qpos[j] * cpr[j]
+                now = wire_count(x_b, inverted[j])
+                if now != self.cell[j]:
+                    self.cell[j] = now
+                    crossed = last_boundary(x_a, x_b, inverted[j])
+                    frac = (crossed - x_a) / (x_b - x_a) if x_b != x_a else 1.0
+                    self.last_change_ns[j] = t_ns + h_ns * min(1.0, max(0.0, frac))
+            t_ns += h_ns
+            for j in joints:
+                lim = limits[j]
+                if lim is not None and not lim[0] <= d.qpos[j] <= lim[1]:
+                    self.contact[j] += h
 
 
 def wire_count(x, encoder_inverted):

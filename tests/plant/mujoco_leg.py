@@ -33,14 +33,8 @@ LOG_FORMAT_VERSION = "3"
 LIBRARY = f"minibot tests/plant/mujoco_leg.py (mujoco {mujoco.__version__})"
 
 
-def parse_args(argv):
-    ap = argparse.ArgumentParser(
-        prog="mujoco_leg.py",
-        description="Re-simulate a recorder file's duties on a MuJoCo leg; write the result in "
-        "the log format.",
-    )
-    ap.add_argument("input", type=Path, help="recorder file (MCAP) of an open-loop profile")
-    ap.add_argument("output", type=Path, help="file to write (MCAP, log format 2)")
+def add_plant_options(ap):
+    """The plant's options, shared with plant_server.py (the same plant in the recorder's loop)."""
     ap.add_argument("--seed", type=int, required=True,
                     help="seed of the plant's parameter draw (README: the ranges)")
     ap.add_argument("--delay-s", type=float,
@@ -54,14 +48,25 @@ def parse_args(argv):
                     f"{pp.DEFAULT_TIMESTEP_S} s; below 1 ms)")
     ap.add_argument("--integrator", choices=pp.INTEGRATORS,
                     help=f"MuJoCo integrator (default {pp.DEFAULT_INTEGRATOR})")
-    ap.add_argument("--match-sim-truth", action="store_true",
-                    help="take masses, drives and friction from IN's sim_truth with the smooth "
-                    "friction law, no delay, no stops, no breakaway and the straight-line bridge "
-                    "drop: the recorder's own plant, in MuJoCo (a cross-check of the two)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override one parameter by its plant_truth key, e.g. "
                     "joint1.friction.coulomb_nm=0.03 or joint2.range_rad=none (after the options "
                     "above; repeatable)")
+
+
+def parse_args(argv):
+    ap = argparse.ArgumentParser(
+        prog="mujoco_leg.py",
+        description="Re-simulate a recorder file's duties on a MuJoCo leg; write the result in "
+        "the log format.",
+    )
+    ap.add_argument("input", type=Path, help="recorder file (MCAP) of an open-loop profile")
+    ap.add_argument("output", type=Path, help="file to write (MCAP, log format 2)")
+    add_plant_options(ap)
+    ap.add_argument("--match-sim-truth", action="store_true",
+                    help="take masses, drives and friction from IN's sim_truth with the smooth "
+                    "friction law, no delay, no stops, no breakaway and the straight-line bridge "
+                    "drop: the recorder's own plant, in MuJoCo (a cross-check of the two)")
     ap.add_argument("--save-xml", type=Path, help="also write the MJCF model to this file")
     ap.add_argument("--quiet", action="store_true", help="no summary line on stderr")
     return ap.parse_args(argv)
@@ -142,12 +147,15 @@ def initial_q(metadata, ticks, cpr, path):
     return ticks.counts[0] / cpr, "first tick's counts"
 
 
-def plant_parameters(args, metadata, pwm_hz):
-    robot = need(metadata, "robot", args.input)
+def plant_parameters(args, metadata, pwm_hz, source=None):
+    """The plant drawn around `metadata`'s `robot` record with `args`' options; errors name
+    `source` (default: the input file)."""
+    source = args.input if source is None else source
+    robot = need(metadata, "robot", source)
     try:
         p = pp.draw(robot, pwm_hz, args.seed)
-        if args.match_sim_truth:
-            pp.match_sim_truth(p, need(metadata, log_io.META_SIM_TRUTH, args.input))
+        if getattr(args, "match_sim_truth", False):
+            pp.match_sim_truth(p, need(metadata, log_io.META_SIM_TRUTH, source))
         if args.friction is not None:
             p["friction_law"] = args.friction
         if args.no_stops:
@@ -161,7 +169,7 @@ def plant_parameters(args, metadata, pwm_hz):
             pp.apply_override(p, assignment)
         pp.validate(p)
     except pp.ParamError as e:
-        raise log_io.LogError(f"{args.input}: {e}") from None
+        raise log_io.LogError(f"{source}: {e}") from None
     return p
 
 

@@ -13,6 +13,7 @@ when none is there).
 
 import atexit
 import functools
+import json
 import math
 import os
 import re
@@ -411,6 +412,67 @@ def test_e_counts_follow_the_calibration():
           f"{np.median(gap_us):.2f} µs, max {gap_us.max():.2f} µs")
     assert gap_us.max() < 1.0
     assert np.ptp(a.counts, axis=0).min() > 100, "many counts on every joint"
+
+
+# --- (f) the plant in the recorder's loop ---------------------------------------------------
+
+
+def test_f_in_the_loop_the_soft_limits_hold_the_plant_and_the_file_is_its_own_rerun():
+    """10 s of `--profile sysid` at its default amplitude (the duty limit) on draw 11. Re-run open
+    loop, the sim leg's duties put joint 1 against its hard stop for seconds: they answered the
+    sim leg's state. Recorded with the plant in the loop (`--sim-plant plant_server.py`), the
+    recorder's soft limits act on the plant's own state, and it never touches a stop. The file
+    carries `plant_truth` (no `sim_truth`), and its duties re-run open loop through the same
+    stepper give its counts at every tick: the loop adds nothing but the feedback."""
+    seed = "11"
+    args = ("--profile", "sysid", "--duration", "10", "--seed", seed)
+    sim = record("sysid-limit", *args)
+    open_loop = Log(plant(sim, "sysid-limit-open", "--seed", seed))
+    open_contact = [open_loop.truth(f"joint{j}.stop_contact_s") for j in range(3)]
+    summary = WORK / "sysid-limit-loop.json"
+    server = f"{sys.executable} {HERE / 'plant_server.py'} --seed {seed} --summary {summary}"
+    out = WORK / "sysid-limit-loop.mcap"
+    done = subprocess.run([str(recorder_binary()), "--sim-fast", "--quiet", "--out", str(out),
+                           *args, "--sim-plant", server], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    loop = Log(out)
+    contact = json.loads(summary.read_text())["stop_contact_s"]
+    soft = [int(loop.metadata["run_end"][f"joint{j}.soft_limit_ticks"]) for j in range(3)]
+    print(f"(f) draw {seed}, 10 s at the duty limit: against a stop {open_contact} s re-run "
+          f"open loop, {contact} s in the loop (soft limits acted {soft} ticks)")
+    assert max(open_contact) > 1.0, "the open-loop re-run no longer shows what the loop is for"
+    assert max(contact) == 0.0
+    assert "sim_truth" not in loop.metadata
+    assert loop.metadata["plant_truth"]["seed"] == seed
+    assert loop.metadata["plant_truth"]["delay_s"] == open_loop.metadata["plant_truth"]["delay_s"]
+    assert sum(soft) > 0
+
+    import leg_plant
+    import log_io
+    import mujoco_leg
+    metadata, ticks = log_io.read_ticks(out)
+    cpr, inverted = mujoco_leg.calibration(metadata, out)
+    p = mujoco_leg.plant_parameters(mujoco_leg.parse_args([str(out), "-", "--seed", seed]),
+                                    metadata, float(metadata["recorder"]["pwm_frequency_hz"]))
+    rerun = leg_plant.LegPlant(p).run(ticks.log_time_nanos, ticks.duty, np.zeros(3), cpr,
+                                      inverted)
+    assert len(ticks.tick) == 5000
+    assert np.array_equal(rerun.counts, ticks.counts)
+    assert np.abs(ticks.counts).max() > 100, "the leg did not move"
+
+
+def test_f_a_plant_that_fails_stops_the_recorder_with_its_error():
+    out = WORK / "bad-plant.mcap"
+    server = f"{sys.executable} {HERE / 'plant_server.py'} --seed 1 --set joint9.x=1"
+    done = subprocess.run([str(recorder_binary()), "--sim-fast", "--quiet", "--out", str(out),
+                           "--duration", "1", "--sim-plant", server],
+                          capture_output=True, text=True)
+    assert done.returncode == 1, (done.returncode, done.stderr)
+    lines = done.stderr.strip().splitlines()
+    said = "plant_server: error: the hello's robot record:"
+    assert any(line.startswith(said) for line in lines), lines
+    assert lines[-1].startswith("recorder: error: ") and "plant_truth" in lines[-1], lines
+    assert not out.exists()
 
 
 class Skipped(Exception):

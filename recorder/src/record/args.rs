@@ -154,6 +154,13 @@ pub struct RecordArgs {
     /// Simulated wake-up jitter of the virtual clock, std in µs.
     #[arg(long, default_value_t = 20.0)]
     pub sim_jitter_us: f64,
+    /// Simulated leg only: its physics from an external plant process instead of `dynamics`,
+    /// in the loop (the command runs under `sh -c`; the protocol is in recorder/src/sim/
+    /// plant_process.rs). The pins, encoders, clock and noise are still the sim's; the file gets
+    /// the plant's `plant_truth` record instead of `sim_truth`. For tests against a plant we did
+    /// not write, e.g. `--sim-plant 'python3 tests/plant/plant_server.py --seed 11'`.
+    #[arg(long, value_name = "COMMAND", conflicts_with_all = ["sim_friction", "sim_delay_s"])]
+    pub sim_plant: Option<String>,
     /// Simulated leg only: the friction model of its joints (`coulomb_viscous`, `stribeck` or
     /// `stiction`, which holds a joint still); the drawn friction numbers are the same at each.
     /// Default coulomb_viscous, the model the analyzer starts from.

@@ -1,7 +1,7 @@
-//! The records a recording starts with: `recorder`, `robot`, `calibration` and (sim) `sim_truth`,
-//! the config and URDF attachments.
+//! The records a recording starts with: `recorder`, `robot`, `calibration` and (sim) `sim_truth`
+//! or, with `--sim-plant`, the plant's `plant_truth`, the config and URDF attachments.
 
-use minibot_log::{META_CALIBRATION, META_RECORDER, META_ROBOT, META_SIM_TRUTH};
+use minibot_log::{META_CALIBRATION, META_PLANT_TRUTH, META_RECORDER, META_ROBOT, META_SIM_TRUTH};
 
 use super::plan::{RunPlan, SIM_FIXED_START_MONOTONIC_NANOS};
 use crate::{
@@ -53,10 +53,12 @@ pub fn file_header(plan: &RunPlan, backend: &Backend, wall_clock: (i128, u64)) -
         (META_CALIBRATION.to_string(), calibration.to_metadata()),
     ];
     if let Some(sim) = &backend.sim {
-        metadata.push((
-            META_SIM_TRUTH.to_string(),
-            sim.truth().record().to_metadata(),
-        ));
+        // Our plant's truth, or the external plant's: never both (ours is not the physics then).
+        let (name, truth) = match sim.plant_truth() {
+            Some(plant_truth) => (META_PLANT_TRUTH, plant_truth.clone()),
+            None => (META_SIM_TRUTH, sim.truth().record().to_metadata()),
+        };
+        metadata.push((name.to_string(), truth));
     }
     FileHeader {
         metadata,

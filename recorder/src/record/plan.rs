@@ -80,6 +80,8 @@ pub struct SimPlan {
     pub pin_log: Option<PathBuf>,
     /// Test hook: the encoder read blocks forever this long after the first read.
     pub stall_after_nanos: Option<u64>,
+    /// `--sim-plant`: the leg's physics from this command's process.
+    pub plant_command: Option<String>,
 }
 
 /// Where the run's data goes.
@@ -321,6 +323,7 @@ impl RunPlan {
             initial_q_given: args.sim_initial_q.is_some(),
             pin_log: args.sim_pin_log.clone(),
             stall_after_nanos,
+            plant_command: args.sim_plant.clone(),
         };
         let output = OutputPlan {
             out,
@@ -476,6 +479,21 @@ mod tests {
         assert!(plan(&["--profile", "zero"]).is_ok());
         assert!(plan(&["--profile", "sine", "--amplitude", "0"]).is_ok());
         assert!(plan(&["--hold", "0,0.4,-0.6"]).is_ok());
+    }
+
+    #[test]
+    fn an_external_plant_takes_the_place_of_the_sims_own_physics_options() {
+        let p = plan(&["--sim-plant", "python3 plant.py --seed 3"]).unwrap();
+        assert_eq!(
+            p.sim.plant_command.as_deref(),
+            Some("python3 plant.py --seed 3")
+        );
+        assert_eq!(plan(&[]).unwrap().sim.plant_command, None);
+        for physics in [["--sim-friction", "stiction"], ["--sim-delay-s", "0.0005"]] {
+            let argv = ["recorder", "--sim-plant", "p"].into_iter().chain(physics);
+            let e = Cli::try_parse_from(argv).err().expect("refused");
+            assert_eq!(e.kind(), clap::error::ErrorKind::ArgumentConflict);
+        }
     }
 
     #[test]

@@ -70,11 +70,17 @@ pub fn record(plan: RunPlan, say: &mut dyn FnMut(&str)) -> Result<RunReport, Run
     if let Some(note) = plan.backend_note {
         say(note);
     }
-    if plan.sim.initial_q_given && backend.sim.is_none() {
-        return Err(RunError::SimOnly {
-            option: "--sim-initial-q",
-            backend: backend.name,
-        });
+    if backend.sim.is_none() {
+        let given = [
+            (plan.sim.initial_q_given, "--sim-initial-q"),
+            (plan.sim.plant_command.is_some(), "--sim-plant"),
+        ];
+        if let Some((_, option)) = given.into_iter().find(|(given, _)| *given) {
+            return Err(RunError::SimOnly {
+                option,
+                backend: backend.name,
+            });
+        }
     }
     let header = file_header(&plan, &backend, wall_clock(&plan));
     let motors = SafeMotors::new(backend.motors, backend.off_switch);

@@ -16,6 +16,7 @@ impl SimPlan {
             virtual_clock_start_nanos: self.virtual_clock_start_nanos,
             pin_log,
             stall_after_nanos: self.stall_after_nanos,
+            plant_command: self.plant_command.clone(),
         }
     }
 }

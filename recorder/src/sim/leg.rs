@@ -15,7 +15,12 @@
 //! [`EventStream`] and [`Sampler`], so every sim recording exercises it; at x4
 //! the counts are the ideal encoder's ⌊q·counts_per_rad⌋, as before. The ideal
 //! sim (2^30 cycles per motor turn) skips the edges: it logs exact angles.
+//!
+//! With `--sim-plant` the angles at each read come from an external process instead
+//! ([`PlantProcess`]: the MuJoCo leg of tests/plant in the loop); everything after them (noise,
+//! edges, decoding, sample times) is the same.
 
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -24,6 +29,7 @@ use std::sync::{Arc, Mutex};
 use dynamics::{Encoder, LegState, Plant, SpatialLeg, Vector3};
 
 use super::hard_stops::HardStops;
+use super::plant_process::PlantProcess;
 use super::prng::Prng;
 use super::truth::SimTruth;
 use crate::encoder::{EdgeEvent, EdgeSynth, EventStream, QuadDecoder, Sampler, levels_at};
@@ -44,6 +50,10 @@ struct SimState {
     delay_nanos: u64,
     /// The duty acting on the motors until the one written last arrives.
     acting_duty: Vector3<f64>,
+    /// `--sim-plant`: the physics comes from this process instead of `plant` (which, with its
+    /// stops and delay, is then unused); `state.q_rad` is its last answer, `state.qd_rad_s`
+    /// stays 0 (the protocol carries angles only).
+    process: Option<PlantProcess>,
 }
 
 impl SimState {
@@ -91,6 +101,8 @@ pub struct SimLeg {
     shared: Arc<Mutex<SimState>>,
     joints: Vec<JointConfig>,
     truth: SimTruth,
+    /// The external plant's `plant_truth` record, when its physics is a process's.
+    plant_truth: Option<BTreeMap<String, String>>,
 }
 
 impl SimLeg {
@@ -115,14 +127,39 @@ impl SimLeg {
                 max_step_nanos,
                 delay_nanos: (truth.delay_s * 1e9).round() as u64,
                 acting_duty: Vector3::zeros(),
+                process: None,
             })),
             joints: config.joints.clone(),
             truth,
+            plant_truth: None,
         }
     }
 
+    /// The same leg (pins, encoders, clock, noise) with its physics from `process`, whose
+    /// `plant_truth` record is `plant_truth`: the recorder's own plant, stops and delay are
+    /// not used.
+    pub fn with_process(
+        config: &Config,
+        truth: SimTruth,
+        process: PlantProcess,
+        plant_truth: BTreeMap<String, String>,
+    ) -> SimLeg {
+        let leg = SimLeg::new(config, truth);
+        leg.shared.lock().unwrap_or_else(|p| p.into_inner()).process = Some(process);
+        SimLeg {
+            plant_truth: Some(plant_truth),
+            ..leg
+        }
+    }
+
+    /// Our plant's truth (its options hold the sim's seed, noise and start pose in either case).
     pub fn truth(&self) -> &SimTruth {
         &self.truth
+    }
+
+    /// The external plant's truth record, when the physics is a process's (`--sim-plant`).
+    pub fn plant_truth(&self) -> Option<&BTreeMap<String, String>> {
+        self.plant_truth.as_ref()
     }
 
     /// The pin sink; `pin_log` (tests) receives one line per pin write.
@@ -362,8 +399,13 @@ impl EncoderInput for SimEncoders {
                 }
             }
         }
-        let mut s = self.shared.lock().unwrap_or_else(|p| p.into_inner());
-        if let Some(t0) = s.last_sample_nanos {
+        let mut guard = self.shared.lock().unwrap_or_else(|p| p.into_inner());
+        let s = &mut *guard;
+        if let Some(process) = s.process.as_mut() {
+            // The duty the bridges held since the last read (zero before the first).
+            let duty = Vector3::from_fn(|j, _| s.bridges[j].applied_duty(self.motor_inverted[j]));
+            s.state.q_rad = process.step(t, &duty)?;
+        } else if let Some(t0) = s.last_sample_nanos {
             let dt_nanos = t.saturating_sub(t0);
             if dt_nanos > 0 {
                 let duty =
@@ -378,7 +420,7 @@ impl EncoderInput for SimEncoders {
         }
         s.last_sample_nanos = Some(t);
         let q = s.state.q_rad;
-        drop(s);
+        drop(guard);
         // ×4 positions (noise before quantisation, as an encoder's edge jitter).
         let positions: [f64; JOINT_COUNT] = std::array::from_fn(|j| {
             let noise_rad = if self.noise_std_counts > 0.0 {

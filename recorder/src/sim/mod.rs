@@ -2,10 +2,12 @@
 
 mod hard_stops;
 mod leg;
+mod plant_process;
 mod prng;
 mod truth;
 
 pub use hard_stops::HardStops;
 pub use leg::{SimEncoders, SimLeg, SimOffSwitch, SimPins, VirtualClock};
+pub use plant_process::{PLANT_PROTOCOL_VERSION, PlantHello, PlantProcess, PlantProcessError};
 pub use prng::Prng;
 pub use truth::{SimOptions, SimTruth};
