@@ -17,5 +17,30 @@ pub enum HardwareError {
     EncoderThread(String),
     /// The simulated leg's external plant (`--sim-plant`) failed.
     #[error(transparent)]
-    PlantProcess(#[from] crate::sim::PlantProcessError),
+    PlantProcess(#[from] PlantProcessError),
+}
+
+// Here, not beside `sim::PlantProcess`: this module sits below the backends that use it.
+/// What went wrong with the plant process.
+#[derive(Debug, thiserror::Error)]
+pub enum PlantProcessError {
+    #[error("cannot start plant command `{command}`: {source}")]
+    Spawn {
+        command: String,
+        source: std::io::Error,
+    },
+    #[error("plant command `{command}`: {what}: {source}")]
+    Io {
+        command: String,
+        what: &'static str,
+        source: std::io::Error,
+    },
+    #[error("plant command `{command}` exited or closed its pipes {when} (see its stderr above)")]
+    Closed { command: String, when: &'static str },
+    #[error("plant command `{command}`: {what}, got {line:?}")]
+    BadReply {
+        command: String,
+        what: &'static str,
+        line: String,
+    },
 }

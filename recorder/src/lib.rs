@@ -56,7 +56,7 @@ pub use encoder::{EncoderDecoding, check_edge_budget};
 pub use hardware::{
     Clock, EncoderInput, EncoderSample, HIGH, LOW, Level, MotorOutput, OffSwitch, PinSink,
 };
-pub use hardware_error::HardwareError;
+pub use hardware_error::{HardwareError, PlantProcessError};
 pub use l298n::{BridgeCommand, BridgeOutputs};
 pub use log_error::LogError;
 pub use log_record::{LogItem, LoopWindow, TickRecord, fill_joints_message, loop_message};

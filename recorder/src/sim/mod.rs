@@ -8,6 +8,6 @@ mod truth;
 
 pub use hard_stops::HardStops;
 pub use leg::{SimEncoders, SimLeg, SimOffSwitch, SimPins, VirtualClock};
-pub use plant_process::{PLANT_PROTOCOL_VERSION, PlantHello, PlantProcess, PlantProcessError};
+pub use plant_process::{PLANT_PROTOCOL_VERSION, PlantHello, PlantProcess};
 pub use prng::Prng;
 pub use truth::{SimOptions, SimTruth};

@@ -30,32 +30,10 @@ use std::time::{Duration, Instant};
 
 use dynamics::Vector3;
 
+use crate::PlantProcessError;
+
 /// The protocol's version, sent in the first line.
 pub const PLANT_PROTOCOL_VERSION: u32 = 1;
-
-/// What went wrong with the plant process.
-#[derive(Debug, thiserror::Error)]
-pub enum PlantProcessError {
-    #[error("cannot start plant command `{command}`: {source}")]
-    Spawn {
-        command: String,
-        source: std::io::Error,
-    },
-    #[error("plant command `{command}`: {what}: {source}")]
-    Io {
-        command: String,
-        what: &'static str,
-        source: std::io::Error,
-    },
-    #[error("plant command `{command}` exited or closed its pipes {when} (see its stderr above)")]
-    Closed { command: String, when: &'static str },
-    #[error("plant command `{command}`: {what}, got {line:?}")]
-    BadReply {
-        command: String,
-        what: &'static str,
-        line: String,
-    },
-}
 
 /// What the recorder tells the plant in its first line.
 #[derive(Debug, Clone, serde::Serialize)]
