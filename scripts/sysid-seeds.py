@@ -83,9 +83,10 @@ def main():
                 "--seed", seed, "--out", recording, *record_args, *plant_args)
         t = truth(recording)
         masses = write_masses(t, work / f"seed{seed}-{tag}.masses.toml")
-        result = json.loads(run(args.bin_dir / "analyzer", "fit", recording, "--params", masses,
-                                "--out", work / f"seed{seed}-{tag}.params.toml", "--json",
-                                *args.fit_args))
+        stdout = run(args.bin_dir / "analyzer", "fit", recording, "--params", masses,
+                     "--out", work / f"seed{seed}-{tag}.params.toml", "--json", *args.fit_args)
+        (work / f"seed{seed}-{tag}.fit.json").write_text(stdout)  # every level, to look at
+        result = json.loads(stdout)
         good, errors = drive_accuracy(result, t)
         counts.append(good)
         misses = ", ".join(f"{k} {e:+.1f} %{'' if ok else ' (not identifiable)'}"
@@ -94,7 +95,9 @@ def main():
         if args.plant == "mujoco":
             contact = json.loads(summary.read_text())["stop_contact_s"]
             stops = f" (against a stop {'/'.join(f'{c:.3g}' for c in contact)} s)"
-        print(f"seed {seed}: {good}/15 within 5 %{stops}; misses: {misses or 'none'}", flush=True)
+        level = result["ladder"]["chosen"]
+        print(f"seed {seed}: {good}/15 within 5 % at {level}{stops}; misses: {misses or 'none'}",
+              flush=True)
     print(f"{len(counts)} seeds: {sorted(counts)}; median {statistics.median(counts)}, "
           f"min {min(counts)}; {sum(c >= 12 for c in counts)} of {len(counts)} reach 12")
 
