@@ -401,15 +401,13 @@ impl EncoderInput for SimEncoders {
         }
         let mut guard = self.shared.lock().unwrap_or_else(|p| p.into_inner());
         let s = &mut *guard;
+        // The duty the bridges held since the last read (zero before the first).
+        let duty = Vector3::from_fn(|j, _| s.bridges[j].applied_duty(self.motor_inverted[j]));
         if let Some(process) = s.process.as_mut() {
-            // The duty the bridges held since the last read (zero before the first).
-            let duty = Vector3::from_fn(|j, _| s.bridges[j].applied_duty(self.motor_inverted[j]));
             s.state.q_rad = process.step(t, &duty)?;
         } else if let Some(t0) = s.last_sample_nanos {
             let dt_nanos = t.saturating_sub(t0);
             if dt_nanos > 0 {
-                let duty =
-                    Vector3::from_fn(|j, _| s.bridges[j].applied_duty(self.motor_inverted[j]));
                 // The duty written after the last read arrives δ into the interval (or, in an
                 // interval shorter than δ, acts from the next one).
                 let arrival = s.delay_nanos.min(dt_nanos);
