@@ -74,7 +74,7 @@ def serve(args, stdin, stdout):
         truth.pop(pp.joint_key(j, "stop_contact_s"))
     truth["model"] = ("tests/plant/plant_server.py in the recorder's loop (--sim-plant): "
                       + truth["model"].split(": ", 1)[1])
-    truth["encoder_noise_std_counts"] = "0"
+    # The encoders are the recorder's: it writes its own encoder_noise_std_counts.
     stdout.write(json.dumps(truth) + "\n")
     stdout.flush()
 

@@ -461,6 +461,19 @@ def test_f_in_the_loop_the_soft_limits_hold_the_plant_and_the_file_is_its_own_re
     assert np.abs(ticks.counts).max() > 100, "the leg did not move"
 
 
+def test_f_in_the_loop_the_encoder_noise_in_plant_truth_is_the_recorders():
+    """Regression: plant_server wrote `encoder_noise_std_counts = 0` into `plant_truth`, but in
+    the loop the encoders (and their noise) are the recorder's."""
+    out = WORK / "noisy-loop.mcap"
+    server = f"{sys.executable} {HERE / 'plant_server.py'} --seed 5"
+    done = subprocess.run([str(recorder_binary()), "--sim-fast", "--quiet", "--out", str(out),
+                           "--duration", "1", "--sim-noise-counts", "0.3", "--sim-plant", server],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    truth = Log(out).metadata["plant_truth"]
+    assert float(truth["encoder_noise_std_counts"]) == 0.3, truth
+
+
 def test_f_a_plant_that_fails_stops_the_recorder_with_its_error():
     out = WORK / "bad-plant.mcap"
     server = f"{sys.executable} {HERE / 'plant_server.py'} --seed 1 --set joint9.x=1"

@@ -137,13 +137,18 @@ impl SimLeg {
 
     /// The same leg (pins, encoders, clock, noise) with its physics from `process`, whose
     /// `plant_truth` record is `plant_truth`: the recorder's own plant, stops and delay are
-    /// not used.
+    /// not used. The encoders are this sim's, so the record's `encoder_noise_std_counts` is
+    /// this sim's noise, whatever the plant said.
     pub fn with_process(
         config: &Config,
         truth: SimTruth,
         process: PlantProcess,
-        plant_truth: BTreeMap<String, String>,
+        mut plant_truth: BTreeMap<String, String>,
     ) -> SimLeg {
+        plant_truth.insert(
+            minibot_log::KEY_ENCODER_NOISE_STD_COUNTS.to_owned(),
+            truth.options.encoder_noise_std_counts.to_string(),
+        );
         let leg = SimLeg::new(config, truth);
         leg.shared.lock().unwrap_or_else(|p| p.into_inner()).process = Some(process);
         SimLeg {
