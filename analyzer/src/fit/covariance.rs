@@ -76,6 +76,52 @@ impl Covariance {
     }
 }
 
+/// The covariance of the parameters the data bound, and which those are.
+///
+/// JᵀJ can be exactly singular after a fit: a parameter left where it no longer moves the
+/// prediction (a Stribeck velocity driven to its floor makes its breakaway act on no tick) has
+/// a zero column, or one that is exactly a combination of others. Its error is then unbounded,
+/// but that says nothing about the rest. So, while JᵀJ is singular, the column that is zero or
+/// has the largest share of the weakest direction of the column-normalised JᵀJ is set aside,
+/// and the others are estimated without it. Returns the indices (into `jac`) kept, ascending,
+/// and their covariance (`None` when none is left).
+pub fn of_the_bound(
+    jac: &[Vec<f64>],
+    r: &[f64],
+    sum_sq: f64,
+    windows: &[std::ops::Range<usize>],
+) -> (Vec<usize>, Option<Covariance>) {
+    let mut kept: Vec<usize> = (0..jac.len()).collect();
+    while !kept.is_empty() {
+        let cols: Vec<Vec<f64>> = kept.iter().map(|&k| jac[k].clone()).collect();
+        if let Some(c) = Covariance::new(&cols, r, sum_sq, windows) {
+            return (kept, Some(c));
+        }
+        let worst = weakest_share(&cols);
+        kept.remove(worst);
+    }
+    (kept, None)
+}
+
+/// The column of a singular JᵀJ to set aside: a zero (or not finite) one, else the one with
+/// the largest share of the eigenvector of the smallest eigenvalue of D⁻¹·JᵀJ·D⁻¹.
+fn weakest_share(cols: &[Vec<f64>]) -> usize {
+    let a = normal_matrix(cols);
+    let d: Vec<f64> = (0..a.nrows()).map(|k| a[(k, k)].sqrt()).collect();
+    if let Some(zero) = d.iter().position(|x| !(*x > 0.0 && x.is_finite())) {
+        return zero;
+    }
+    let scaled = DMatrix::from_fn(a.nrows(), a.ncols(), |x, y| a[(x, y)] / (d[x] * d[y]));
+    let eig = scaled.symmetric_eigen();
+    let weakest = (0..eig.eigenvalues.len())
+        .min_by(|&x, &y| eig.eigenvalues[x].total_cmp(&eig.eigenvalues[y]))
+        .unwrap_or(0);
+    let v = eig.eigenvectors.column(weakest);
+    (0..v.len())
+        .max_by(|&x, &y| v[x].abs().total_cmp(&v[y].abs()))
+        .unwrap_or(0)
+}
+
 /// Standard errors of the parameters, in the units of the Jacobian's columns (infinite when
 /// JᵀJ is singular).
 #[cfg(test)]
@@ -117,6 +163,31 @@ mod tests {
         let rho = c.correlation();
         assert_relative_eq!(rho[(0, 0)], 1.0, epsilon = 1e-12);
         assert!(rho[(0, 1)] < -0.9, "{rho}");
+    }
+
+    #[test]
+    fn a_zero_column_is_set_aside_and_the_others_keep_their_errors() {
+        // Regression (seed 12's `stiction` fit, MuJoCo leg): one parameter at a point where it
+        // moved nothing made JᵀJ singular, and every parameter was reported ±∞.
+        let x = vec![1.0, 2.0, 3.0, 4.0];
+        let zero = vec![0.0; 4];
+        let r = [0.1, -0.2, 0.15, -0.05];
+        let windows: Vec<_> = (0..4).map(|k| k..k + 1).collect();
+        let (kept, c) = of_the_bound(&[x.clone(), zero, x.clone()], &r, 0.075, &windows);
+        // Columns 0 and 2 are the same: one of them goes too, the other keeps the error it
+        // has alone.
+        assert_eq!(kept.len(), 1, "{kept:?}");
+        assert_ne!(kept[0], 1);
+        let alone = standard_errors(&[x], &r, 0.075, &windows);
+        assert_relative_eq!(c.unwrap().standard_errors()[0], alone[0], epsilon = 1e-12);
+        // A regular problem keeps every column, with the same covariance as before.
+        let jac = vec![vec![1.0; 4], vec![1.0, 1.0, 1.0, 0.9]];
+        let (kept, c) = of_the_bound(&jac, &r, 0.075, &windows);
+        assert_eq!(kept, vec![0, 1]);
+        assert_eq!(
+            c.unwrap().standard_errors(),
+            standard_errors(&jac, &r, 0.075, &windows)
+        );
     }
 
     #[test]

@@ -29,11 +29,14 @@
 //! is only piecewise smooth in the parameters (the `stiction` level: a stop or a reversal moving
 //! from one RK4 stage to the next steps the prediction), one-sided above a bound.
 //!
-//! Standard errors: [`super::covariance`].
+//! Standard errors: [`super::covariance`], over the parameters inside their bounds (one held at
+//! a bound is fixed there, as in the active set). One whose column leaves JᵀJ exactly singular
+//! after the fit is reported too uncertain (±∞) and the others keep their errors
+//! ([`super::covariance::of_the_bound`]).
 
 use dynamics::nalgebra::{DMatrix, DVector};
 
-use super::covariance::Covariance;
+use super::covariance;
 use super::identifiability::Identifiability;
 use super::objective::Objective;
 use super::parameter::Parameter;
@@ -366,29 +369,42 @@ pub fn solve(
         u = u_fit;
         iterations += its;
         if let Some(Evaluation { r, s, warm }) = problem.evaluate(&u, None) {
-            let jac = problem.jacobian(&u, &r, &free, Some(&warm));
+            // A parameter held at its bound is not free (the active set): the others' errors
+            // are those of the problem with it fixed, and it has none of its own.
+            for &i in &free {
+                if u[i] <= problem.lower[i] {
+                    let value = u[i] * problem.scales[i];
+                    status[i] = Some(Status::AtBound { value });
+                }
+            }
+            let interior: Vec<usize> = free
+                .iter()
+                .copied()
+                .filter(|&i| status[i].is_none())
+                .collect();
+            let jac = problem.jacobian(&u, &r, &interior, Some(&warm));
             let windows = objective.windows();
-            let covariance = Covariance::new(&jac, &r, s, &windows);
-            let std = covariance.as_ref().map_or_else(
-                || vec![f64::INFINITY; free.len()],
-                Covariance::standard_errors,
-            );
-            after = covariance.as_ref().map(|c| {
-                let pars: Vec<Parameter> = free.iter().map(|&i| problem.parameters[i]).collect();
-                Identifiability::new(&pars, &jac, c)
-            });
-            for (k, &i) in free.iter().enumerate() {
+            let (bound, covariance) = covariance::of_the_bound(&jac, &r, s, &windows);
+            let mut std = vec![f64::INFINITY; interior.len()];
+            if let Some(c) = &covariance {
+                for (k, e) in bound.iter().zip(c.standard_errors()) {
+                    std[*k] = e;
+                }
+                let pars: Vec<Parameter> =
+                    bound.iter().map(|&k| problem.parameters[interior[k]]).collect();
+                let cols: Vec<Vec<f64>> = bound.iter().map(|&k| jac[k].clone()).collect();
+                after = Some(Identifiability::new(&pars, &cols, c));
+            }
+            for (k, &i) in interior.iter().enumerate() {
                 final_std[i] = std[k] * problem.scales[i];
-                let value = u[i] * problem.scales[i];
                 log::debug!(
-                    "{} = {value:.5e} ± {:.2e}",
+                    "{} = {:.5e} ± {:.2e}",
                     problem.parameters[i].key(),
+                    u[i] * problem.scales[i],
                     final_std[i]
                 );
                 let rel = std[k] / u[i].abs();
-                if u[i] <= problem.lower[i] {
-                    status[i] = Some(Status::AtBound { value });
-                } else if !(rel <= options.identifiable_rel_std) {
+                if !(rel <= options.identifiable_rel_std) {
                     status[i] = Some(Status::Uncertain { rel_std: rel });
                 }
             }
