@@ -390,8 +390,10 @@ pub fn solve(
                 for (k, e) in bound.iter().zip(c.standard_errors()) {
                     std[*k] = e;
                 }
-                let pars: Vec<Parameter> =
-                    bound.iter().map(|&k| problem.parameters[interior[k]]).collect();
+                let pars: Vec<Parameter> = bound
+                    .iter()
+                    .map(|&k| problem.parameters[interior[k]])
+                    .collect();
                 let cols: Vec<Vec<f64>> = bound.iter().map(|&k| jac[k].clone()).collect();
                 after = Some(Identifiability::new(&pars, &cols, c));
             }
