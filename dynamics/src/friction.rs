@@ -159,23 +159,12 @@ const MAX_STEP_OVER_STICK_TIME_CONSTANT: f64 = 1.25;
 /// sine recording.
 const TANH_SATURATED_ABOVE: f64 = 20.0;
 
-/// Below this |x| tanh is libm's; from it to [`TANH_SATURATED_ABOVE`] it is computed from one
-/// `exp`, `1 − 2/(e^(2|x|) + 1)`: libm's tanh takes an `expm1` there (for the accuracy near 0
-/// that this range does not need), about twice the cost of `exp`. From |x| = 1 on, 2/(e^(2|x|) + 1)
-/// ≤ 0.24, so the subtraction loses at most a third of a bit: within 1 ulp of libm (checked every
-/// 2^-16 over the range in `tanh_is_libms_within_an_ulp_below_the_cut`).
-const TANH_BY_EXP_FROM: f64 = 1.0;
-
-/// tanh(x): libm's below |x| = 1, by one `exp` from there to 20, ±1 beyond (the same value to the
-/// bit: `tanh_is_one_to_the_bit_where_it_is_cut_short` checks it against libm).
+/// tanh(x), with the saturated range answered without libm: the same value to the bit
+/// (`tanh_is_one_to_the_bit_where_it_is_cut_short` checks it against libm).
 fn smooth_sign(x: f64) -> f64 {
-    let a = x.abs();
-    if a >= TANH_SATURATED_ABOVE {
+    if x.abs() >= TANH_SATURATED_ABOVE {
         1f64.copysign(x)
-    } else if a >= TANH_BY_EXP_FROM {
-        (1.0 - 2.0 / ((2.0 * a).exp() + 1.0)).copysign(x)
     } else {
-        // NaN lands here too, and stays NaN.
         x.tanh()
     }
 }
@@ -296,28 +285,9 @@ mod tests {
         assert_eq!(smooth_sign(f64::INFINITY), 1.0);
         assert_eq!(smooth_sign(f64::NEG_INFINITY), -1.0);
         assert!(smooth_sign(f64::NAN).is_nan());
+        // Below the cut it is libm's tanh itself.
+        assert_eq!(smooth_sign(19.99).to_bits(), 19.99f64.tanh().to_bits());
         assert!(smooth_sign(18.0) < 1.0);
-    }
-
-    #[test]
-    fn tanh_is_libms_within_an_ulp_below_the_cut() {
-        let ulps = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
-        let mut worst = 0;
-        let mut x = 0.0;
-        while x < TANH_SATURATED_ABOVE {
-            for v in [x, -x] {
-                worst = worst.max(ulps(smooth_sign(v), v.tanh()));
-            }
-            x += 1.0 / 65536.0;
-        }
-        assert!(worst <= 1, "{worst} ulp");
-        // Below |x| = 1 it is libm's tanh itself, to the bit.
-        for v in [0.0, 1e-300, 1e-9, 0.3, -0.7, 0.999_999] {
-            assert_eq!(smooth_sign(v).to_bits(), v.tanh().to_bits(), "x = {v}");
-        }
-        // Monotone across the switch to the exp form.
-        let below = smooth_sign(TANH_BY_EXP_FROM - f64::EPSILON);
-        assert!(below <= smooth_sign(TANH_BY_EXP_FROM));
     }
 
     #[test]
