@@ -76,7 +76,7 @@ impl Covariance {
     }
 }
 
-/// The covariance of the parameters the data bound, and which those are.
+/// The covariance of the parameters the data determine, and which those are.
 ///
 /// JᵀJ can be exactly singular after a fit: a parameter left where it no longer moves the
 /// prediction (a Stribeck velocity driven to its floor makes its breakaway act on no tick) has
@@ -85,7 +85,7 @@ impl Covariance {
 /// has the largest share of the weakest direction of the column-normalised JᵀJ is set aside,
 /// and the others are estimated without it. Returns the indices (into `jac`) kept, ascending,
 /// and their covariance (`None` when none is left).
-pub fn of_the_bound(
+pub fn of_the_determined(
     jac: &[Vec<f64>],
     r: &[f64],
     sum_sq: f64,
@@ -173,7 +173,7 @@ mod tests {
         let zero = vec![0.0; 4];
         let r = [0.1, -0.2, 0.15, -0.05];
         let windows: Vec<_> = (0..4).map(|k| k..k + 1).collect();
-        let (kept, c) = of_the_bound(&[x.clone(), zero, x.clone()], &r, 0.075, &windows);
+        let (kept, c) = of_the_determined(&[x.clone(), zero, x.clone()], &r, 0.075, &windows);
         // Columns 0 and 2 are the same: one of them goes too, the other keeps the error it
         // has alone.
         assert_eq!(kept.len(), 1, "{kept:?}");
@@ -182,7 +182,7 @@ mod tests {
         assert_relative_eq!(c.unwrap().standard_errors()[0], alone[0], epsilon = 1e-12);
         // A regular problem keeps every column, with the same covariance as before.
         let jac = vec![vec![1.0; 4], vec![1.0, 1.0, 1.0, 0.9]];
-        let (kept, c) = of_the_bound(&jac, &r, 0.075, &windows);
+        let (kept, c) = of_the_determined(&jac, &r, 0.075, &windows);
         assert_eq!(kept, vec![0, 1]);
         assert_eq!(
             c.unwrap().standard_errors(),

@@ -32,7 +32,7 @@
 //! Standard errors: [`super::covariance`], over the parameters inside their bounds (one held at
 //! a bound is fixed there, as in the active set). One whose column leaves JᵀJ exactly singular
 //! after the fit is reported too uncertain (±∞) and the others keep their errors
-//! ([`super::covariance::of_the_bound`]).
+//! ([`super::covariance::of_the_determined`]).
 
 use dynamics::nalgebra::{DMatrix, DVector};
 
@@ -384,17 +384,17 @@ pub fn solve(
                 .collect();
             let jac = problem.jacobian(&u, &r, &interior, Some(&warm));
             let windows = objective.windows();
-            let (bound, covariance) = covariance::of_the_bound(&jac, &r, s, &windows);
+            let (determined, covariance) = covariance::of_the_determined(&jac, &r, s, &windows);
             let mut std = vec![f64::INFINITY; interior.len()];
             if let Some(c) = &covariance {
-                for (k, e) in bound.iter().zip(c.standard_errors()) {
+                for (k, e) in determined.iter().zip(c.standard_errors()) {
                     std[*k] = e;
                 }
-                let pars: Vec<Parameter> = bound
+                let pars: Vec<Parameter> = determined
                     .iter()
                     .map(|&k| problem.parameters[interior[k]])
                     .collect();
-                let cols: Vec<Vec<f64>> = bound.iter().map(|&k| jac[k].clone()).collect();
+                let cols: Vec<Vec<f64>> = determined.iter().map(|&k| jac[k].clone()).collect();
                 after = Some(Identifiability::new(&pars, &cols, c));
             }
             for (k, &i) in interior.iter().enumerate() {
