@@ -110,6 +110,29 @@ pub fn normal_matrix(jac: &[Vec<f64>]) -> DMatrix<f64> {
     DMatrix::from_fn(p, p, |a, b| dot(&jac[a], &jac[b]))
 }
 
+/// The weakest direction of the column-normalised JᵀJ (the columns' correlation matrix
+/// D⁻¹·JᵀJ·D⁻¹, D = diag(JᵀJ)^½): its smallest eigenvalue, and the column with the largest share
+/// of that eigenvector, the parameter most nearly a combination of the others. A zero (or not
+/// finite) column is its own weakest direction, with eigenvalue 0. `None` without columns.
+pub fn weakest_direction(jac: &[Vec<f64>]) -> Option<(usize, f64)> {
+    let a = normal_matrix(jac);
+    let n = a.nrows();
+    if let Some(zero) = (0..n).position(|k| !(a[(k, k)] > 0.0 && a[(k, k)].is_finite())) {
+        return Some((zero, 0.0));
+    }
+    let d = DVector::from_fn(n, |k, _| 1.0 / a[(k, k)].sqrt());
+    let corr = DMatrix::from_fn(n, n, |x, y| a[(x, y)] * d[x] * d[y]);
+    let eig = corr.symmetric_eigen();
+    let (k_min, &lambda_min) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
+    let v = eig.eigenvectors.column(k_min);
+    let worst = (0..n).max_by(|&x, &y| v[x].abs().total_cmp(&v[y].abs()))?;
+    Some((worst, lambda_min))
+}
+
 /// Jᵀr.
 pub fn gradient(jac: &[Vec<f64>], r: &[f64]) -> DVector<f64> {
     DVector::from_fn(jac.len(), |a, _| dot(&jac[a], r))

@@ -7,7 +7,7 @@
 
 use dynamics::nalgebra::{DMatrix, DVector};
 
-use crate::least_squares::normal_matrix;
+use crate::least_squares::{normal_matrix, weakest_direction};
 
 /// The two estimates of the parameters' covariance, in the units of the Jacobian's columns.
 #[derive(Debug, Clone)]
@@ -97,29 +97,10 @@ pub fn of_the_determined(
         if let Some(c) = Covariance::new(&cols, r, sum_sq, windows) {
             return (kept, Some(c));
         }
-        let worst = weakest_share(&cols);
+        let (worst, _) = weakest_direction(&cols).expect("kept is not empty");
         kept.remove(worst);
     }
     (kept, None)
-}
-
-/// The column of a singular JᵀJ to set aside: a zero (or not finite) one, else the one with
-/// the largest share of the eigenvector of the smallest eigenvalue of D⁻¹·JᵀJ·D⁻¹.
-fn weakest_share(cols: &[Vec<f64>]) -> usize {
-    let a = normal_matrix(cols);
-    let d: Vec<f64> = (0..a.nrows()).map(|k| a[(k, k)].sqrt()).collect();
-    if let Some(zero) = d.iter().position(|x| !(*x > 0.0 && x.is_finite())) {
-        return zero;
-    }
-    let scaled = DMatrix::from_fn(a.nrows(), a.ncols(), |x, y| a[(x, y)] / (d[x] * d[y]));
-    let eig = scaled.symmetric_eigen();
-    let weakest = (0..eig.eigenvalues.len())
-        .min_by(|&x, &y| eig.eigenvalues[x].total_cmp(&eig.eigenvalues[y]))
-        .unwrap_or(0);
-    let v = eig.eigenvectors.column(weakest);
-    (0..v.len())
-        .max_by(|&x, &y| v[x].abs().total_cmp(&v[y].abs()))
-        .unwrap_or(0)
 }
 
 /// Standard errors of the parameters, in the units of the Jacobian's columns (infinite when

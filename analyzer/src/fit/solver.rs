@@ -338,23 +338,10 @@ pub fn solve(
             break;
         }
         let cols: Vec<Vec<f64>> = free.iter().map(|&i| jac0[i].clone()).collect();
-        let a = normal_matrix(&cols);
-        let d = DVector::from_fn(free.len(), |k, _| 1.0 / a[(k, k)].sqrt());
-        let corr = DMatrix::from_fn(free.len(), free.len(), |x, y| a[(x, y)] * d[x] * d[y]);
-        let eig = corr.symmetric_eigen();
-        let (k_min, &lambda_min) = eig
-            .eigenvalues
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(b.1))
-            .expect("non-empty");
+        let (worst, lambda_min) = least_squares::weakest_direction(&cols).expect("non-empty");
         if lambda_min >= options.collinear_eigenvalue {
             break;
         }
-        let v = eig.eigenvectors.column(k_min);
-        let worst = (0..free.len())
-            .max_by(|&x, &y| v[x].abs().total_cmp(&v[y].abs()))
-            .expect("non-empty");
         status[free[worst]] = Some(Status::Collinear);
     }
 
