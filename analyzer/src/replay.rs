@@ -99,11 +99,11 @@ pub fn replay_warm<M: LegModel + Sync>(
     warm: Option<&WarmStart>,
 ) -> (Prediction, WarmStart) {
     let n = input.len();
-    // A stick-slip joint limits the RK4 step (dynamics refuses longer ones): stall sub-steps
-    // are cut to it.
+    // A stick-slip joint asks for a shorter RK4 step than the tick (T_s/4: stable is not
+    // accurate there): every hold is sub-stepped to it.
     let options = &ReplayOptions {
         max_step_secs: plant
-            .max_rk4_step_secs()
+            .substep_secs()
             .map_or(options.max_step_secs, |(_, h)| h.min(options.max_step_secs)),
         ..*options
     };

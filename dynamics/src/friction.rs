@@ -112,7 +112,7 @@ pub struct JointFriction {
     pub stribeck_velocity_rad_s: f64,
     /// Stick time constant T_s of the `Stiction` level, s: a stuck joint's residual velocity
     /// decays as `exp(−t/T_s)` (the friction drives it to rest; it never gains energy), so a joint
-    /// that sticks at speed v travels a further v·T_s at most. Default 8 ms.
+    /// that sticks at speed v travels a further v·T_s at most. Default 2 ms.
     ///
     /// It is a numerical constant, not a physical one. A stuck joint's velocity has the
     /// eigenvalue −1/T_s; RK4 with step h keeps it monotone for any h/T_s (its factor
@@ -121,8 +121,15 @@ pub struct JointFriction {
     /// stage velocity points against its load is let go for that stage: above that ratio a
     /// stuck joint creeps at a steady speed instead of settling (seen at 8 ms steps with
     /// T_s = 5 ms). Steps above 1.25·T_s are refused ([`JointFriction::max_rk4_step_secs`]):
-    /// 10 ms at the default, which covers the recorder's 2 ms tick (z = 0.25), its 1 kHz tick
-    /// and its stall sub-steps of 4 ticks (8 ms, z = 1).
+    /// 2.5 ms at the default, which covers the recorder's 2 ms and 1 ms ticks. Stable is not
+    /// accurate, so the recorder's sim leg and the analyzer's replay cut every interval to
+    /// T_s/4 ([`JointFriction::substep_secs`]: 0.5 ms, four RK4 steps per 500 Hz tick).
+    ///
+    /// Why 2 ms and not the 8 ms it was: a real joint (and MuJoCo's `frictionloss`, which
+    /// relaxes in ~0.5 ms) sticks within a few steps of 0.25 ms, and the band below costs
+    /// as T_s. Fitted at `stiction` on MuJoCo draw 12's 30 s sysid recording, T_s = 8 ms
+    /// (2 ms steps) gave 10 of the 15 drive parameters within 5 % and a fitted k-step RMS of
+    /// 6.7e-4 rad; T_s = 2 ms at 0.5 ms steps 13 and 5.3e-4 rad (docs/sysid.md).
     ///
     /// Against ideal Coulomb friction with stick, T_s costs: a joint stuck from the speed
     /// v ≤ (τ_m + τ_s)·T_s/M̃_jj lands at most (τ_m + τ_s)·T_s²/(2·M̃_jj) further (M̃_jj ≥
@@ -143,7 +150,7 @@ impl Default for JointFriction {
             model: FrictionModel::CoulombViscous,
             breakaway_nm: 0.0,
             stribeck_velocity_rad_s: 0.1,
-            stick_time_constant_secs: 0.008,
+            stick_time_constant_secs: 0.002,
         }
     }
 }
@@ -151,6 +158,14 @@ impl Default for JointFriction {
 /// How much longer than T_s an RK4 step may be (a stuck joint's fourth-stage velocity changes
 /// sign at 1.30).
 const MAX_STEP_OVER_STICK_TIME_CONSTANT: f64 = 1.25;
+
+/// The step a caller that sub-steps freely (the analyzer's replay, the recorder's sim leg) cuts
+/// to, over T_s. Stable is not accurate: at h = T_s RK4 relaxes a stuck joint by 0.375 per step
+/// where the model says e^−1 = 0.368, and a stop or a reversal within the step moves by up to
+/// a step. On MuJoCo draw 12's 30 s sysid recording fitted at `stiction` with T_s = 2 ms, 2 ms
+/// steps (h = T_s) gave 8 of the 15 drive parameters within 5 % and a fitted RMS of 6.6e-4 rad;
+/// 0.5 ms steps (h = T_s/4) gave 13 and 5.3e-4 rad (docs/sysid.md).
+const SUBSTEP_OVER_STICK_TIME_CONSTANT: f64 = 0.25;
 
 /// Where tanh is ±1 to the last bit: 1 − tanh|x| ≈ 2·e^(−2|x|) is below half an ulp of 1
 /// (2^−54) from |x| = 19.06 on, and at 20 it is 8.5e−18. libm still evaluates an `expm1` up to
@@ -220,6 +235,13 @@ impl JointFriction {
     pub fn max_rk4_step_secs(&self) -> Option<f64> {
         (self.model == FrictionModel::Stiction)
             .then_some(MAX_STEP_OVER_STICK_TIME_CONSTANT * self.stick_time_constant_secs)
+    }
+
+    /// The RK4 step a caller that may sub-step should use, s: T_s/4 for `Stiction` (0.5 ms at
+    /// the default), none otherwise.
+    pub fn substep_secs(&self) -> Option<f64> {
+        (self.model == FrictionModel::Stiction)
+            .then_some(SUBSTEP_OVER_STICK_TIME_CONSTANT * self.stick_time_constant_secs)
     }
 
     /// Checks the numbers the level uses: friction torques finite and ≥ 0, speeds and T_s
@@ -389,6 +411,7 @@ mod tests {
             model: FrictionModel::Stiction,
             ..JointFriction::default()
         };
-        assert_eq!(s.max_rk4_step_secs(), Some(1.25 * 0.008));
+        assert_eq!(s.max_rk4_step_secs(), Some(1.25 * 0.002));
+        assert_eq!(s.substep_secs(), Some(0.25 * 0.002));
     }
 }

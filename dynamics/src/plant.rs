@@ -3,7 +3,7 @@
 use nalgebra::{Matrix3, SVector, Vector3};
 
 use crate::stiction::{self, StickSlipJoint};
-use crate::{FrictionModel, JointActuator, LegModel, SimError, rk4_step};
+use crate::{FrictionModel, JointActuator, JointFriction, LegModel, SimError, rk4_step};
 
 /// Joint angles and velocities of one leg.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -199,14 +199,24 @@ impl<M: LegModel> Plant<M> {
 
     /// The longest fixed RK4 step the joints' friction allows (the shortest of
     /// [`crate::JointFriction::max_rk4_step_secs`]), and the joint that sets it; `None` if no
-    /// joint limits the step. A caller that sub-steps long intervals (the recorder's sim during
-    /// a stall) can cut them to this.
+    /// joint limits the step.
     pub fn max_rk4_step_secs(&self) -> Option<(usize, f64)> {
+        self.shortest(JointFriction::max_rk4_step_secs)
+    }
+
+    /// The RK4 step a caller that sub-steps (the analyzer's replay, the recorder's sim leg)
+    /// should cut every interval to (the shortest of [`crate::JointFriction::substep_secs`]),
+    /// and the joint that sets it; `None` if no joint asks for one.
+    pub fn substep_secs(&self) -> Option<(usize, f64)> {
+        self.shortest(JointFriction::substep_secs)
+    }
+
+    fn shortest(&self, step: impl Fn(&JointFriction) -> Option<f64>) -> Option<(usize, f64)> {
         self.actuators
             .as_ref()?
             .iter()
             .enumerate()
-            .filter_map(|(j, a)| a.friction.max_rk4_step_secs().map(|h| (j, h)))
+            .filter_map(|(j, a)| step(&a.friction).map(|h| (j, h)))
             .min_by(|a, b| a.1.total_cmp(&b.1))
     }
 

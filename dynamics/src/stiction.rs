@@ -45,9 +45,10 @@
 //!   decays to rest from the holding side, and RK4 never flips the sign of an exponential
 //!   decay), so it does not chatter. The RK4 step across it ends with a speed of at most
 //!   h·|load|/M̃_ii, which the hold absorbs: the joint settles up to h·T_i·|load|/M̃_ii from
-//!   where the continuous model stops it (1.4e-4 rad for the thigh under 0.107 N·m at h = 2 ms,
-//!   T_s = 8 ms; a fourteenth of an encoder count), and T + V may rise by ½·M̃_ii·(h·q̈_i)² on
-//!   that one tick (measured at most 1.9e-7 J at 2 ms);
+//!   where the continuous model stops it (3.4e-5 rad for the thigh under 0.107 N·m at h = 2 ms,
+//!   T_s = 2 ms, and 8.6e-6 rad at the 0.5 ms sub-step; an encoder count is 2 mrad), and T + V
+//!   may rise by ½·M̃_ii·(h·q̈_i)² on that one tick (measured at most 1.9e-7 J at 2 ms with the
+//!   earlier T_s of 8 ms);
 //! - a joint reversing under a load above breakaway has its friction flip by F_i there. RK4's
 //!   stages straddle it: a first-order error per reversal (docs/model.md has the figures).
 //!

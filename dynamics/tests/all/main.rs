@@ -20,8 +20,8 @@
 //!   under reversing loads; steps too long for T_s are refused.
 //! - `dissipation`: at zero duty the drives' power is never positive at any level, and RK4 at
 //!   2 ms and 1 ms never raises T + V beyond its own error (or, on a stick-slip stop, its bound).
-//! - `rk4_stability`: one RK4 step per tick (2 ms, 1 ms; 8 ms for stiction) stays bounded, does
-//!   not chatter and follows a fine reference, at every level.
+//! - `rk4_stability`: one RK4 step per tick (2 ms, 1 ms; for stiction also 1.25·T_s and the
+//!   T_s/4 sub-step) stays bounded, does not chatter and follows a fine reference, at every level.
 //! - `integrators`: convergence orders of RK4 and Dormand-Prince, held-command schedules.
 //! - `quadruped`: hips at the body corners, mirrored right legs.
 

@@ -1,6 +1,7 @@
 //! One RK4 step per tick stays stable for every friction level: driven swings and the coast to
-//! rest at the recorder's 2 ms and 1 ms ticks (and, for stiction, its 8 ms stall sub-steps) stay
-//! bounded, do not chatter, and follow a 0.25 ms reference.
+//! rest at the recorder's 2 ms and 1 ms ticks (and, for stiction, the longest step it allows,
+//! 1.25·T_s, and the T_s/4 sub-step the sim and the replay use) stay bounded, do not chatter,
+//! and follow a 0.25 ms reference (0.125 ms for the sub-step).
 
 use dynamics::{
     FrictionModel, JointActuator, JointFriction, LegParams, LegState, Plant, SpatialLeg, Vector3,
@@ -76,12 +77,17 @@ fn one_rk4_step_per_tick_is_stable_and_follows_a_fine_reference() {
     for model in FrictionModel::ALL {
         let p = plant(model);
         let mut steps = vec![0.002, 0.001];
-        if model == FrictionModel::Stiction {
-            steps.push(0.008);
+        if let Some((_, longest)) = p.max_rk4_step_secs() {
+            steps.push(longest);
+        }
+        if let Some((_, substep)) = p.substep_secs() {
+            steps.push(substep);
         }
         for dt in steps {
             let states = run_ticks(&p, initial, dt, secs, 1);
-            let reference = run_ticks(&p, initial, dt, secs, (dt / 0.00025).round() as usize);
+            // 0.25 ms steps, and at least four per step (0.125 ms for the sub-step).
+            let fine = ((dt / 0.00025).round() as usize).max(4);
+            let reference = run_ticks(&p, initial, dt, secs, fine);
             let tv_ref = total_variation(&reference);
             let mut error = 0.0f64;
             for (k, s) in states.iter().enumerate() {
@@ -108,11 +114,12 @@ fn one_rk4_step_per_tick_is_stable_and_follows_a_fine_reference() {
                     tv_ref[j]
                 );
             }
-            // Measured: the smooth levels 3.8e-4 (2 ms) and 2.3e-6 (1 ms); stiction 4.6e-3
-            // (2 ms), 2.2e-3 (1 ms) and 1.4e-2 (8 ms), its friction flipping by the breakaway
-            // within a tick at every reversal (docs/model.md). Blow-up or chatter is far above.
+            // Measured: the smooth levels 3.0e-4 (2 ms) and 2.3e-6 (1 ms); stiction (T_s = 2 ms)
+            // 2.3e-3 (2 ms), 1.4e-3 (1 ms), 3.7e-3 (2.5 ms) and 2.8e-4 (the 0.5 ms sub-step),
+            // its friction flipping by the breakaway within a step at every reversal
+            // (docs/model.md). Blow-up or chatter is far above.
             let tolerance = match (model, dt) {
-                (FrictionModel::Stiction, dt) if dt > 0.004 => 3e-2,
+                (FrictionModel::Stiction, dt) if dt < 0.00075 => 1e-3,
                 (FrictionModel::Stiction, _) => 1e-2,
                 (_, dt) if dt > 0.0015 => 2e-3,
                 _ => 1e-4,

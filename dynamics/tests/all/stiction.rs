@@ -78,7 +78,8 @@ fn a_held_thigh_sticks_where_smoothed_coulomb_creeps() {
     let breakaway = [0.7, 0.15, 0.03];
     let at_rest = LegState::new(q0, Vector3::zeros());
     let zero = |_| Vector3::zeros();
-    for dt in [0.002, 0.001, 0.008] {
+    // The recorder's ticks, the longest step T_s allows (1.25·T_s) and its sub-step (T_s/4).
+    for dt in [0.002, 0.001, 1.25 * 0.002, 0.25 * 0.002] {
         let stuck = run_ticks(
             &leg(friction(FrictionModel::Stiction, coulomb, breakaway)),
             at_rest,
@@ -185,8 +186,9 @@ fn residual_velocity_comes_to_rest_within_v_times_ts() {
     let fr = friction(FrictionModel::Stiction, [0.6, 0.1, 0.02], [0.7, 0.15, 0.03]);
     let ts = fr[1].stick_time_constant_secs;
     let plant = leg(fr);
-    let h = 0.002;
-    for v in [0.05, -0.02, 0.01, 1e-4, 5e-7, -5e-7] {
+    // The sub-step the sim and the replay integrate at (T_s/4).
+    let (_, h) = plant.substep_secs().unwrap();
+    for v in [0.05, -0.015, 0.01, 1e-4, 5e-7, -5e-7] {
         let states = run_ticks(
             &plant,
             LegState::new(q0, Vector3::new(0.0, v, 0.0)),
@@ -195,7 +197,7 @@ fn residual_velocity_comes_to_rest_within_v_times_ts() {
             2.0,
         );
         let travel = states.last().unwrap().q_rad[1] - q0[1];
-        // Forward it travels at most v·T_s (the exponential decay; RK4 at 2 ms within 1e-6 of
+        // Forward it travels at most v·T_s (the exponential decay; RK4 at T_s/4 within 1e-6 of
         // it). Moving up, gravity may stop it before the aim does: then RK4's one step across
         // q̇ = 0 ends with a speed of at most h·|G|/M̃_22, which the hold absorbs within
         // another h·T_s·|G|/M̃_22 backwards (9e-5 rad here).
@@ -243,19 +245,21 @@ fn steps_too_long_for_the_stick_time_constant_are_refused() {
         SimError::StepTooLongForStiction {
             joint: 0,
             step_secs: 0.02,
-            max_step_secs: 1.25 * 0.008,
+            max_step_secs: 1.25 * 0.002,
         }
     );
     assert!(
         err.to_string().contains("stick_time_constant_secs"),
         "{err}"
     );
-    // The recorder's longest sub-step (4 ticks of 2 ms) is allowed.
+    // The recorder's 2 ms tick is allowed (the sim and the replay sub-step it to T_s/4 for
+    // accuracy, `Plant::substep_secs`).
     assert!(
         plant
-            .step_rk4(&s, &Command::Duty(Vector3::zeros()), 0.008)
+            .step_rk4(&s, &Command::Duty(Vector3::zeros()), 0.002)
             .is_ok()
     );
+    assert_eq!(plant.substep_secs(), Some((0, 0.25 * 0.002)));
 }
 
 #[test]

@@ -110,13 +110,11 @@ impl SimLeg {
         let plant = Plant::with_actuators(SpatialLeg::new(truth.leg), truth.actuators);
         let q0 = truth.initial_q_rad;
         // Beyond 4 nominal periods (a stall) the interval is sub-stepped so RK4 stays stable,
-        // and within the step stiction allows.
+        // and to the step stiction asks for (T_s/4, as the analyzer's replay does).
         let stall_step_nanos = 4 * config.loop_period_nanos();
-        let max_step_nanos = plant
-            .max_rk4_step_secs()
-            .map_or(stall_step_nanos, |(_, h)| {
-                stall_step_nanos.min((h * 1e9) as u64)
-            });
+        let max_step_nanos = plant.substep_secs().map_or(stall_step_nanos, |(_, h)| {
+            stall_step_nanos.min((h * 1e9) as u64)
+        });
         SimLeg {
             shared: Arc::new(Mutex::new(SimState {
                 stops: HardStops::new(&plant),

@@ -1,6 +1,7 @@
 //! With `--sim-ideal`, a replay of the logged duty through the plant built
-//! from the file's `sim_truth` metadata (one RK4 step per logged interval)
-//! reproduces the logged angles: the file holds everything needed.
+//! from the file's `sim_truth` metadata (each logged interval in the plant's
+//! sub-steps, as the sim steps it) reproduces the logged angles: the file holds
+//! everything needed.
 
 use crate::common::Log;
 use crate::common::*;
@@ -45,10 +46,13 @@ fn ideal_sim_replays_to_machine_precision() {
     let mut state = LegState::default();
     let mut worst = 0.0f64;
     // The truth's actuation delay: tick k's duty acts from δ after its sample, tick k−1's
-    // until then (zero before tick 0's), one RK4 step with the two blended by their times.
-    // The sim resolves it to 1 ns, as it does every time.
-    let delay = (truth.model.delay_s * 1e9).round() * 1e-9;
-    assert!((delay - 0.00047).abs() < 1e-15, "{delay}");
+    // until then (zero before tick 0's), blended by their times within the RK4 step that holds
+    // the switch. The sim resolves it to 1 ns, as it does every time, and cuts each interval
+    // into equal steps of at most the plant's sub-step (stiction: T_s/4).
+    let delay_nanos = (truth.model.delay_s * 1e9).round() as u64;
+    assert_eq!(delay_nanos, 470_000);
+    let (_, substep_secs) = plant.substep_secs().expect("a stick-slip plant sub-steps");
+    let substep_nanos = (substep_secs * 1e9) as u64;
     let mut acting = Vector3::zeros();
     // The exact angle is in the counts (2^30 cycles per motor turn with --sim-ideal); `q_rad`
     // is a float for plots.
@@ -58,18 +62,29 @@ fn ideal_sim_replays_to_machine_precision() {
     });
     for w in log.joints.windows(2) {
         let ((ta, a), (tb, b)) = (&w[0], &w[1]);
-        let dt = (b.sample_time_nanos(*tb, 0).unwrap() - a.sample_time_nanos(*ta, 0).unwrap())
-            as f64
-            * 1e-9;
+        let span_nanos =
+            (b.sample_time_nanos(*tb, 0).unwrap() - a.sample_time_nanos(*ta, 0).unwrap()) as u64;
         let duty = Vector3::from_iterator(a.duty.iter().map(|&d| f64::from(d)));
-        let w = (delay / dt).min(1.0);
-        let x = dynamics::rk4_step(
-            |_, x| plant.derivative_blended(x, &[(acting, w), (duty, 1.0 - w)]),
-            0.0,
-            &state.to_vector(),
-            dt,
-        );
-        state = LegState::from_vector(&x);
+        let steps = span_nanos.div_ceil(substep_nanos).max(1);
+        let h = span_nanos as f64 * 1e-9 / steps as f64;
+        let switch_secs = delay_nanos.min(span_nanos) as f64 * 1e-9;
+        for i in 0..steps {
+            let w = ((switch_secs - i as f64 * h) / h).clamp(0.0, 1.0);
+            let duties: &[(Vector3<f64>, f64)] = if w == 0.0 {
+                &[(duty, 1.0)]
+            } else if w == 1.0 {
+                &[(acting, 1.0)]
+            } else {
+                &[(acting, w), (duty, 1.0 - w)]
+            };
+            let x = dynamics::rk4_step(
+                |_, x| plant.derivative_blended(x, duties),
+                0.0,
+                &state.to_vector(),
+                h,
+            );
+            state = LegState::from_vector(&x);
+        }
         acting = duty;
         for (j, cpr) in counts_per_rad.iter().enumerate() {
             let q = b.counts[j] as f64 / cpr;
