@@ -99,6 +99,34 @@ fn with_the_plants_own_parameters_the_chain_is_exact() {
 }
 
 #[test]
+fn with_a_sticking_plant_the_replay_steps_as_the_sim_does() {
+    // The `stiction` level is integrated in sub-steps of T_s/4, not one step per tick
+    // (`Plant::substep_secs`). The sim leg and the analyzer's replay must cut the ticks the same
+    // way: with the plant's own parameters, the open loop then follows the recording exactly.
+    // (Regression: T_s became 2 ms with the sub-step; a side that stepped once per 2 ms tick
+    // would be off by 1.4e-3 rad here, measured with the replay stepping once per tick.)
+    let dir = scratch("ideal-stiction");
+    let file = dir.join("run.mcap");
+    record(
+        &file,
+        2.0,
+        &[
+            "--profile",
+            "chirp",
+            "--amplitude",
+            "0.5",
+            "--sim-ideal",
+            "--sim-friction",
+            "stiction",
+        ],
+    );
+    let (report, code, stderr) = analyze_json(&file, &["--true-params", "--no-rerun"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let worst = max_over_joints(&report["open_loop"], "max_rad");
+    assert!(worst < 1e-6, "open loop: max error {worst:e} rad");
+}
+
+#[test]
 fn the_aligned_table_exports_to_csv_and_parquet() {
     let dir = scratch("export");
     let file = dir.join("run.mcap");

@@ -2,7 +2,8 @@
 //!
 //! - `analyze`: the sim plant differs from the nominal model, so errors are non-zero but sane;
 //!   with noise, jitter and quantisation off and the plant's own parameters the chain is exact
-//!   to 1e-6 rad; the .rrd passes the real `rerun rrd verify`; the aligned table exports.
+//!   to 1e-6 rad, also at `stiction` (the replay sub-steps as the sim does); the .rrd passes
+//!   the real `rerun rrd verify`; the aligned table exports.
 //! - `damaged`: cut-off and broken files: exit code 3 with what was recovered, `info`, `recover`.
 //! - `fit`: `analyzer fit` recovers the sim plant's parameters within 5 % and its model predicts a
 //!   second recording ≥ 3× better than the nominal; unexcited parameters are reported, not
