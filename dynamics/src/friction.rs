@@ -126,10 +126,10 @@ pub struct JointFriction {
     /// T_s/4 ([`JointFriction::substep_secs`]: 0.5 ms, four RK4 steps per 500 Hz tick).
     ///
     /// Why 2 ms and not the 8 ms it was: a real joint (and MuJoCo's `frictionloss`, which
-    /// relaxes in ~0.5 ms) sticks within a few steps of 0.25 ms, and the band below costs
-    /// as T_s. Fitted at `stiction` on MuJoCo draw 12's 30 s sysid recording, T_s = 8 ms
-    /// (2 ms steps) gave 10 of the 15 drive parameters within 5 % and a fitted k-step RMS of
-    /// 6.7e-4 rad; T_s = 2 ms at 0.5 ms steps 13 and 5.3e-4 rad (docs/sysid.md).
+    /// relaxes in ~0.5 ms) sticks within a fraction of a millisecond, and the band below
+    /// widens with T_s; at 8 ms it was as wide as the Stribeck dip, and fits bent their
+    /// parameters to make up for it (the figures: `SUBSTEP_OVER_STICK_TIME_CONSTANT`,
+    /// docs/sysid.md).
     ///
     /// Against ideal Coulomb friction with stick, T_s costs: a joint stuck from the speed
     /// v ≤ (τ_m + τ_s)·T_s/M̃_jj lands at most (τ_m + τ_s)·T_s²/(2·M̃_jj) further (M̃_jj ≥
