@@ -78,15 +78,14 @@ fn a_held_thigh_sticks_where_smoothed_coulomb_creeps() {
     let breakaway = [0.7, 0.15, 0.03];
     let at_rest = LegState::new(q0, Vector3::zeros());
     let zero = |_| Vector3::zeros();
-    // The recorder's ticks, the longest step T_s allows (1.25·T_s) and its sub-step (T_s/4).
-    for dt in [0.002, 0.001, 1.25 * 0.002, 0.25 * 0.002] {
-        let stuck = run_ticks(
-            &leg(friction(FrictionModel::Stiction, coulomb, breakaway)),
-            at_rest,
-            zero,
-            dt,
-            10.0,
-        );
+    let sticking = leg(friction(FrictionModel::Stiction, coulomb, breakaway));
+    let (_, longest) = sticking
+        .max_rk4_step_secs()
+        .expect("a stiction plant has a limit");
+    let (_, substep) = sticking.substep_secs().expect("a stiction plant sub-steps");
+    // The recorder's ticks, the longest step T_s allows and the sub-step the sim takes.
+    for dt in [0.002, 0.001, longest, substep] {
+        let stuck = run_ticks(&sticking, at_rest, zero, dt, 10.0);
         for j in 0..3 {
             // At rest and below breakaway the stuck joint's acceleration is exactly zero.
             assert_eq!(max_drift(&stuck, j), 0.0, "joint {j} at dt {dt}");
