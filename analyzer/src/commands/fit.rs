@@ -106,6 +106,68 @@ pub struct FitArgs {
     pub json: bool,
 }
 
+/// A spinner with the level being fitted and a line per level fitted, on a terminal only
+/// (silent in pipes and CI, like `analyzer RUN.mcap`'s): a ladder fit takes minutes.
+struct ProgressDisplay {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl ProgressDisplay {
+    fn on_a_terminal() -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new_spinner();
+            bar.enable_steady_tick(std::time::Duration::from_millis(120));
+            bar
+        });
+        Self { bar }
+    }
+
+    fn show(&self, progress: ladder::Progress<'_>) {
+        match progress {
+            ladder::Progress::Fitting { .. } => self.message(progress_line(progress)),
+            ladder::Progress::Fitted { .. } => {
+                if let Some(bar) = &self.bar {
+                    bar.println(progress_line(progress));
+                }
+            }
+        }
+    }
+
+    fn message(&self, text: String) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(text);
+        }
+    }
+
+    fn done(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// What the display says at each step of the ladder.
+fn progress_line(progress: ladder::Progress<'_>) -> String {
+    match progress {
+        ladder::Progress::Fitting {
+            level,
+            index,
+            count,
+        } => format!("fitting friction level {level} ({} of {count})", index + 1),
+        ladder::Progress::Fitted {
+            level,
+            elapsed_secs,
+        } => format!(
+            "{}: fitted RMS {:.3e} rad in {} iterations, validation RMSE {:.3e} rad ({elapsed_secs:.1} s)",
+            level.level,
+            level.solution.rms_fitted_rad,
+            level.solution.iterations,
+            level.validation.scores.overall_rmse_rad
+        ),
+    }
+}
+
 /// Where the validation data came from, in words.
 fn describe_validation(args: &FitArgs, data: &ReplayData, split_secs: f64) -> String {
     match &args.validate {
@@ -231,14 +293,22 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
             (data.slice(0..split), data.slice(split..data.len()))
         }
     };
-    let mut ladder = ladder::run(&estimation, &validation, &start, &options);
+    let display = ProgressDisplay::on_a_terminal();
+    let mut ladder = ladder::run(&estimation, &validation, &start, &options, &mut |p| {
+        display.show(p)
+    });
     if args.validate.is_none() {
         // The level is chosen; its parameters from all of the recording.
         let chosen = ladder.chosen().level;
         log::info!("fitting {chosen} to the whole recording");
+        display.message(format!(
+            "fitting {chosen} (chosen) to the whole recording, {:.1} s",
+            data.duration_secs()
+        ));
         let from = ladder.chosen().solution.params;
         ladder.levels[ladder.chosen].solution = fit_level(&data, &from, chosen, &options.fit);
     }
+    display.done();
     let validation_source = describe_validation(args, &data, split_secs);
     let solution = &ladder.chosen().solution;
 

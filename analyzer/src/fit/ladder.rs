@@ -72,19 +72,41 @@ impl Ladder {
     }
 }
 
+/// Where the ladder is, for a progress display (a fit of a 30 s recording at `stiction` takes
+/// minutes).
+#[derive(Debug, Clone, Copy)]
+pub enum Progress<'a> {
+    /// Level `index` (0-based) of `count` is being fitted.
+    Fitting {
+        level: FrictionModel,
+        index: usize,
+        count: usize,
+    },
+    /// That level is fitted and scored, after `elapsed_secs` of fitting and validation.
+    Fitted { level: &'a Level, elapsed_secs: f64 },
+}
+
 /// Fits every level of `options.levels` to `estimation` from `start`, scores each on
-/// `validation`, and chooses.
+/// `validation`, and chooses; tells `progress` before and after each level.
 pub fn run(
     estimation: &ReplayData,
     validation: &ReplayData,
     start: &ModelParams,
     options: &LadderOptions,
+    progress: &mut dyn FnMut(Progress<'_>),
 ) -> Ladder {
     let mut levels: Vec<Level> = Vec::new();
-    for &level in &options.levels {
+    let count = options.levels.len();
+    for (index, &level) in options.levels.iter().enumerate() {
         // The first level starts from `start`; the others from the first's solution.
         let from = levels.first().map_or(*start, |l| l.solution.params);
         log::info!("fitting friction level {level}");
+        progress(Progress::Fitting {
+            level,
+            index,
+            count,
+        });
+        let began = std::time::Instant::now();
         let solution = fit_level(estimation, &from, level, &options.fit);
         let scored = validation::validate(
             validation,
@@ -100,6 +122,10 @@ pub fn run(
             level,
             solution,
             validation: scored,
+        });
+        progress(Progress::Fitted {
+            level: levels.last().expect("just pushed"),
+            elapsed_secs: began.elapsed().as_secs_f64(),
         });
     }
     let chosen = choose(
@@ -140,5 +166,67 @@ mod tests {
         assert_eq!(choose(&[1.0, 0.9, 0.5], 0.05), 2);
         assert_eq!(choose(&[f64::NAN, 0.9, 0.5], 0.05), 2);
         assert_eq!(choose(&[f64::NAN, f64::NAN], 0.05), 0);
+    }
+
+    /// 0.4 s of a leg at 500 Hz under a duty step on the knee, measured at rest: enough for
+    /// a fit to run.
+    fn short_recording() -> ReplayData {
+        let n = 200;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 / 500.0).collect();
+        ReplayData {
+            hold_times_secs: t.clone(),
+            sample_times_secs: std::array::from_fn(|_| t.clone()),
+            duty: [vec![0.0; n], vec![0.0; n], vec![0.3; n]],
+            measured_q_rad: std::array::from_fn(|_| vec![0.0; n]),
+            loop_rate_hz: 500.0,
+            joint_names: std::array::from_fn(|j| format!("joint{j}")),
+        }
+    }
+
+    #[test]
+    fn progress_is_told_before_and_after_each_level_in_order() {
+        use dynamics::{JointActuator, LegParams};
+        let data = short_recording();
+        let start = ModelParams {
+            leg: LegParams::si(),
+            actuators: [JointActuator::default(); minibot_log::JOINT_COUNT],
+            delay_s: 0.0,
+        };
+        let mut options = LadderOptions {
+            levels: vec![FrictionModel::CoulombViscous, FrictionModel::Stribeck],
+            ..LadderOptions::default()
+        };
+        options.fit.solver.max_iterations = 1;
+        let mut told = Vec::new();
+        let ladder = run(&data, &data, &start, &options, &mut |p| {
+            told.push(match p {
+                Progress::Fitting {
+                    level,
+                    index,
+                    count,
+                } => format!("fitting {level} {index}/{count}"),
+                Progress::Fitted {
+                    level,
+                    elapsed_secs,
+                } => {
+                    assert!(elapsed_secs >= 0.0);
+                    format!("fitted {} {}", level.level, level.solution.iterations)
+                }
+            })
+        });
+        let its: Vec<usize> = ladder
+            .levels
+            .iter()
+            .map(|l| l.solution.iterations)
+            .collect();
+        assert_eq!(
+            told,
+            [
+                "fitting coulomb_viscous 0/2".to_string(),
+                format!("fitted coulomb_viscous {}", its[0]),
+                "fitting stribeck 1/2".to_string(),
+                format!("fitted stribeck {}", its[1]),
+            ]
+        );
     }
 }
