@@ -252,14 +252,8 @@ struct Progress {
 
 impl Progress {
     fn new() -> Self {
-        use std::io::IsTerminal;
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = indicatif::ProgressBar::new_spinner();
-            bar.enable_steady_tick(std::time::Duration::from_millis(120));
-            bar
-        });
         Self {
-            bar,
+            bar: super::spinner_on_a_terminal(),
             current: std::cell::RefCell::new(None),
         }
     }

@@ -114,13 +114,9 @@ struct ProgressDisplay {
 
 impl ProgressDisplay {
     fn on_a_terminal() -> Self {
-        use std::io::IsTerminal;
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = indicatif::ProgressBar::new_spinner();
-            bar.enable_steady_tick(std::time::Duration::from_millis(120));
-            bar
-        });
-        Self { bar }
+        Self {
+            bar: super::spinner_on_a_terminal(),
+        }
     }
 
     fn show(&self, progress: ladder::Progress<'_>) {

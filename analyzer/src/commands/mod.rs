@@ -18,6 +18,17 @@ pub fn outcome_of_losses(lost: impl IntoIterator<Item = String>) -> crate::Outco
     outcome
 }
 
+/// A spinner on stderr when it is a terminal, `None` in pipes and CI: what `analyze` and `fit`
+/// show while they work.
+pub fn spinner_on_a_terminal() -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.enable_steady_tick(std::time::Duration::from_millis(120));
+        bar
+    })
+}
+
 /// `--horizon` and `--state-fit`, as `analyze` and `fit` both take them: a positive horizon and a
 /// state fit that is shorter than it.
 pub fn check_prediction_window(horizon_secs: f64, state_fit_secs: f64) -> anyhow::Result<()> {
