@@ -100,14 +100,33 @@ def main(analysis_path, input_path, report_path):
     if len(windows) != report["horizon_windows"]:
         fail(f"{len(windows)} windows, the report says {report['horizon_windows']}")
     worst = 0.0
-    for section in ("k_step", "open_loop"):
-        for j, name in enumerate(joints):
-            mine = rmse(errors[section][j])
-            theirs = report[section]["joints"][name]["rmse_rad"]
-            worst = max(worst, abs(mine - theirs))
-            if abs(mine - theirs) > 1e-9:
-                fail(f"{section} {name}: RMSE from the file {mine} != report {theirs}")
-            print(f"{section}.{name}.rmse_rad {mine:.12g}")
+    for j, name in enumerate(joints):
+        mine = rmse(errors["k_step"][j])
+        theirs = report["k_step"]["joints"][name]["rmse_rad"]
+        worst = max(worst, abs(mine - theirs))
+        if abs(mine - theirs) > 1e-9:
+            fail(f"k_step {name}: RMSE from the file {mine} != report {theirs}")
+        print(f"k_step.{name}.rmse_rad {mine:.12g}")
+    # Open loop: the span until |error| first exceeds the threshold (a NaN counts), its RMSE
+    # and largest error there.
+    threshold = report["open_loop_span"]["threshold_rad"]
+    for j, name in enumerate(joints):
+        span = []
+        for e in errors["open_loop"][j]:
+            if not abs(e) <= threshold:
+                break
+            span.append(e)
+        theirs = report["open_loop_span"]["joints"][name]
+        if len(span) != theirs["samples"]:
+            fail(f"open loop {name}: {len(span)} ticks within {threshold} rad in the file, "
+                 f"the report says {theirs['samples']}")
+        if not span:
+            fail(f"open loop {name}: the first tick is off by more than {threshold} rad")
+        for what, mine in (("rmse_rad", rmse(span)), ("max_rad", max(map(abs, span)))):
+            worst = max(worst, abs(mine - theirs[what]))
+            if abs(mine - theirs[what]) > 1e-9:
+                fail(f"open loop {name}: {what} from the file {mine} != report {theirs[what]}")
+        print(f"open_loop_span.{name}.samples {len(span)} rmse_rad {rmse(span):.12g}")
     o4 = report["k_step"]["link_ends"]["O4"]["rmse_m"]
     if abs(rmse(foot) - o4) > 1e-9:
         fail(f"O4 RMSE from the file {rmse(foot)} != report {o4}")

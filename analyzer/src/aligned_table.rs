@@ -17,6 +17,7 @@ use minibot_log::JOINT_COUNT;
 #[allow(clippy::needless_range_loop)] // k indexes three joints' columns at once
 pub fn aligned(a: &Analysis) -> Result<DataFrame> {
     let n = a.time_secs.len();
+    let open_loop = a.open_loop_whole()?;
     let mut cols = vec![Column::new("time_s".into(), a.time_secs.clone())];
     for j in 0..JOINT_COUNT {
         let name = &a.joint_names[j];
@@ -36,7 +37,7 @@ pub fn aligned(a: &Analysis) -> Result<DataFrame> {
         cols.push(Column::new(format!("{name}_error_rad").into(), error));
         cols.push(Column::new(
             format!("{name}_open_loop_rad").into(),
-            a.open_loop_q_rad[j].clone(),
+            open_loop[j].clone(),
         ));
         cols.push(Column::new(
             format!("{name}_duty").into(),

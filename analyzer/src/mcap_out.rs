@@ -56,7 +56,7 @@ pub fn write(
     let mut writer = minibot_log::create_writer(BufWriter::new(file), &record_copy::writer_setup())
         .with_context(|| format!("cannot start {}", out.display()))?;
     let mut copy = Copier {
-        rows: Rows::new(a),
+        rows: Rows::new(a)?,
         joints_channel: add_channel::<JointPrediction>(&mut writer, TOPIC_ANALYSIS_JOINTS)?,
         tf_channel: add_channel::<FrameTransforms>(&mut writer, TOPIC_ANALYSIS_TF)?,
         writer,
@@ -113,17 +113,19 @@ fn add_channel<T: Encode>(w: &mut Writer, topic: &str) -> Result<u16> {
 /// The analysis, one row per analysed tick, consumed in order.
 struct Rows<'a> {
     a: &'a Analysis,
+    open_loop: &'a [Vec<f64>; JOINT_COUNT],
     next: usize,
     window: usize,
 }
 
 impl<'a> Rows<'a> {
-    fn new(a: &'a Analysis) -> Self {
-        Self {
+    fn new(a: &'a Analysis) -> Result<Self> {
+        Ok(Self {
             a,
+            open_loop: a.open_loop_whole()?,
             next: 0,
             window: 0,
-        }
+        })
     }
     fn len(&self) -> usize {
         self.a.log_time_nanos.len()
@@ -137,7 +139,7 @@ impl<'a> Rows<'a> {
         };
         let measured = per_joint(&a.measured_q_rad);
         let predicted = per_joint(&a.horizon_q_rad);
-        let open_loop = per_joint(&a.open_loop_q_rad);
+        let open_loop = per_joint(self.open_loop);
         let diff =
             |p: &[f64]| -> Vec<f64> { p.iter().zip(&measured).map(|(p, m)| p - m).collect() };
         let (qm, qp) = (

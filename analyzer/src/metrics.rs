@@ -107,6 +107,8 @@ pub struct OpenLoopSpan {
     pub exceeded: bool,
     /// RMSE over that span (the samples before the first exceedance), rad.
     pub rmse_rad: f64,
+    /// Largest |error| over that span, rad (at most the threshold).
+    pub max_rad: f64,
     pub samples: usize,
 }
 
@@ -114,7 +116,7 @@ impl OpenLoopSpan {
     /// From the errors (predicted − measured) at `times_secs` (from the run's start).
     pub fn new(times_secs: &[f64], errors: impl Iterator<Item = f64>, threshold_rad: f64) -> Self {
         let t0 = times_secs.first().copied().unwrap_or(0.0);
-        let (mut sum_sq, mut n) = (0.0, 0usize);
+        let mut within = Accumulator::default();
         let mut exceeded_at = None;
         for (k, e) in errors.enumerate() {
             // A NaN (a diverged prediction) counts as exceeding.
@@ -122,9 +124,9 @@ impl OpenLoopSpan {
                 exceeded_at = Some(k);
                 break;
             }
-            sum_sq += e * e;
-            n += 1;
+            within.push(e);
         }
+        let stats = within.finish();
         let within_secs = match exceeded_at {
             Some(k) => times_secs[k] - t0,
             None => times_secs.last().map_or(0.0, |t| t - t0),
@@ -133,17 +135,15 @@ impl OpenLoopSpan {
             threshold_rad,
             within_secs,
             exceeded: exceeded_at.is_some(),
-            rmse_rad: if n == 0 {
-                f64::NAN
-            } else {
-                (sum_sq / n as f64).sqrt()
-            },
-            samples: n,
+            rmse_rad: stats.rmse,
+            max_rad: stats.max,
+            samples: stats.samples,
         }
     }
 }
 
-/// Per joint, the open-loop span of `predicted` against `measured`.
+/// Per joint, the open-loop span of `predicted` against `measured`, over the ticks predicted
+/// (`predicted` may stop before the recording does: see [`SpanWatch`]).
 pub fn open_loop_spans(
     times_secs: &[f64],
     measured: [&[f64]; JOINT_COUNT],
@@ -151,12 +151,55 @@ pub fn open_loop_spans(
     threshold_rad: f64,
 ) -> [OpenLoopSpan; JOINT_COUNT] {
     std::array::from_fn(|j| {
+        let predicted = predicted[j];
         OpenLoopSpan::new(
-            times_secs,
-            predicted[j].iter().zip(measured[j]).map(|(p, m)| p - m),
+            &times_secs[..predicted.len()],
+            predicted.iter().zip(measured[j]).map(|(p, m)| p - m),
             threshold_rad,
         )
     })
+}
+
+/// Watches an open-loop prediction as it grows: once every joint's error has passed the
+/// threshold somewhere, every [`OpenLoopSpan`] is known, and predicting on changes none of them.
+/// Each call looks only at the ticks added since the last one.
+#[derive(Debug, Clone)]
+pub struct SpanWatch {
+    threshold_rad: f64,
+    /// Per joint, the ticks looked at so far, and whether one of them passed the threshold.
+    scanned: [usize; JOINT_COUNT],
+    passed: [bool; JOINT_COUNT],
+}
+
+impl SpanWatch {
+    pub fn new(threshold_rad: f64) -> Self {
+        Self {
+            threshold_rad,
+            scanned: [0; JOINT_COUNT],
+            passed: [false; JOINT_COUNT],
+        }
+    }
+
+    /// Whether every joint of `predicted` (a prefix of the prediction, growing between calls)
+    /// has passed the threshold against `measured`.
+    pub fn every_joint_passed(
+        &mut self,
+        measured: [&[f64]; JOINT_COUNT],
+        predicted: [&[f64]; JOINT_COUNT],
+    ) -> bool {
+        for j in 0..JOINT_COUNT {
+            if !self.passed[j] {
+                let from = self.scanned[j];
+                // As in `OpenLoopSpan::new`: a NaN counts as passing.
+                self.passed[j] = predicted[j][from..]
+                    .iter()
+                    .zip(&measured[j][from..])
+                    .any(|(p, m)| !((p - m).abs() <= self.threshold_rad));
+                self.scanned[j] = predicted[j].len();
+            }
+        }
+        self.passed.iter().all(|&p| p)
+    }
 }
 
 #[cfg(test)]
@@ -179,6 +222,7 @@ mod tests {
         let s = OpenLoopSpan::new(&t, [0.0, 0.05, -0.05, 0.3, 0.0].into_iter(), 0.1);
         assert_eq!((s.within_secs, s.exceeded, s.samples), (1.5, true, 3));
         approx::assert_relative_eq!(s.rmse_rad, (0.005f64 / 3.0).sqrt(), epsilon = 1e-15);
+        assert_eq!(s.max_rad, 0.05);
         let never = OpenLoopSpan::new(&t, [0.01; 5].into_iter(), 0.1);
         assert_eq!(
             (never.within_secs, never.exceeded, never.samples),
@@ -186,6 +230,27 @@ mod tests {
         );
         let nan = OpenLoopSpan::new(&t, [0.0, f64::NAN, 0.0, 0.0, 0.0].into_iter(), 0.1);
         assert_eq!((nan.within_secs, nan.exceeded), (0.5, true));
+    }
+
+    #[test]
+    fn the_watch_tells_when_every_joint_has_passed_and_looks_at_each_tick_once() {
+        let measured = [0.0; 6];
+        let (calm, off) = ([0.0; 6], [0.0, 0.0, 0.2, 0.0, 0.0, 0.0]);
+        let late = [0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0];
+        let mut watch = SpanWatch::new(0.1);
+        let m = [&measured[..], &measured[..], &measured[..]];
+        // After 2 ticks nothing passed; after 4, joints 0 and 1 (at tick 2) but not 2.
+        assert!(!watch.every_joint_passed(m, [&off[..2], &off[..2], &late[..2]]));
+        assert!(!watch.every_joint_passed(m, [&off[..4], &off[..4], &late[..4]]));
+        // The NaN at tick 4 counts, as it does for the span.
+        assert!(watch.every_joint_passed(m, [&off[..5], &off[..5], &late[..5]]));
+        let mut never = SpanWatch::new(0.1);
+        assert!(!never.every_joint_passed(m, [&calm[..], &off[..], &off[..]]));
+        // The spans over a prefix that far are the spans over the whole prediction.
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let whole = open_loop_spans(&t, m, [&off, &off, &late], 0.1);
+        let prefix = open_loop_spans(&t, m, [&off[..5], &off[..5], &late[..5]], 0.1);
+        assert_eq!(whole, prefix);
     }
 
     #[test]

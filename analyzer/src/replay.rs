@@ -99,14 +99,7 @@ pub fn replay_warm<M: LegModel + Sync>(
     warm: Option<&WarmStart>,
 ) -> (Prediction, WarmStart) {
     let n = input.len();
-    // A stick-slip joint asks for a shorter RK4 step than the tick (T_s/4: stable is not
-    // accurate there): every hold is sub-stepped to it.
-    let options = &ReplayOptions {
-        max_step_secs: plant
-            .substep_secs()
-            .map_or(options.max_step_secs, |(_, h)| h.min(options.max_step_secs)),
-        ..*options
-    };
+    let options = &substepped(plant, options);
     let window_starts = window_starts(input.hold_times_secs, options.horizon_secs);
     let warm = warm.filter(|w| w.windows.len() == window_starts.len());
     // Each window is predicted on its own (rayon spreads them over the cores), straight into its
@@ -133,23 +126,14 @@ pub fn replay_warm<M: LegModel + Sync>(
         .map(|(w, s, mut out)| {
             let e = s + out[0].len();
             let cached = warm.and_then(|c| c.windows[w].as_ref());
-            let fit = state_fit::initial_state(plant, input, s, e, options, cached);
             let mut write = |k: usize, q: Vector3<f64>| {
                 for j in 0..JOINT_COUNT {
                     out[j][k - s] = q[j];
                 }
             };
-            // The fit's last accepted simulation started from this very state: its first ticks
-            // are the window's, and the prediction goes on from where it stopped.
-            match fit.resume {
-                Some((mut predictor, fitted_q)) => {
-                    for (i, q) in fitted_q.into_iter().enumerate() {
-                        write(s + i, q);
-                    }
-                    predictor.run_to(e, write);
-                }
-                None => predict_window(plant, input, s, e, fit.state, options, write),
-            }
+            let (mut predictor, fit) =
+                start_window(plant, input, s, e, options, cached, &mut write);
+            predictor.run_to(e, write);
             (fit.cache, fit.simulations, fit.tangent_simulations)
         })
         .collect();
@@ -167,6 +151,86 @@ pub fn replay_warm<M: LegModel + Sync>(
         },
         WarmStart { windows: caches },
     )
+}
+
+/// The open-loop prediction (one run from the measured state at tick 0), stopped early when
+/// asked: it runs to each multiple of [`OPEN_LOOP_BLOCK_TICKS`] ticks and there stops if
+/// `done(predicted)` holds for the ticks predicted so far. The columns then end there (at the
+/// recording's end when `done` never holds). Tick for tick they are [`replay`]'s open loop: a
+/// [`Predictor`] stopped and run on gives exactly what one run gives.
+pub fn open_loop_until<M: LegModel>(
+    plant: &Plant<M>,
+    input: &ReplayInput<'_>,
+    options: &ReplayOptions,
+    mut done: impl FnMut([&[f64]; JOINT_COUNT]) -> bool,
+) -> Prediction {
+    let n = input.len();
+    let options = &ReplayOptions {
+        horizon_secs: None,
+        ..substepped(plant, options)
+    };
+    let mut q_rad: [Vec<f64>; JOINT_COUNT] = Default::default();
+    fn push(q_rad: &mut [Vec<f64>; JOINT_COUNT], q: Vector3<f64>) {
+        for j in 0..JOINT_COUNT {
+            q_rad[j].push(q[j]);
+        }
+    }
+    if n > 0 {
+        let (mut predictor, _) = start_window(plant, input, 0, n, options, None, &mut |_, q| {
+            push(&mut q_rad, q)
+        });
+        while predictor.k < n {
+            let e = ((predictor.k / OPEN_LOOP_BLOCK_TICKS + 1) * OPEN_LOOP_BLOCK_TICKS).min(n);
+            predictor.run_to(e, |_, q| push(&mut q_rad, q));
+            if e < n && done(std::array::from_fn(|j| q_rad[j].as_slice())) {
+                break;
+            }
+        }
+    }
+    Prediction {
+        q_rad,
+        window_starts: vec![0],
+    }
+}
+
+/// How many ticks [`open_loop_until`] predicts between two questions (a second at 1 kHz).
+pub const OPEN_LOOP_BLOCK_TICKS: usize = 1000;
+
+/// `options` with the RK4 step a stick-slip joint asks for (T_s/4: stable is not accurate
+/// there): every hold is sub-stepped to it.
+fn substepped<M: LegModel>(plant: &Plant<M>, options: &ReplayOptions) -> ReplayOptions {
+    ReplayOptions {
+        max_step_secs: plant
+            .substep_secs()
+            .map_or(options.max_step_secs, |(_, h)| h.min(options.max_step_secs)),
+        ..*options
+    }
+}
+
+/// Window `s..e` under way: its state fitted (`state_fit.rs`, from `warm` when given), the ticks
+/// the fit's last simulation already predicted given to `emit`, and the predictor at the first
+/// tick it did not. (That simulation started from the fitted state itself, so the window goes
+/// on from where it stopped: the fit window is not simulated twice.)
+fn start_window<'a, M: LegModel>(
+    plant: &'a Plant<M>,
+    input: &'a ReplayInput<'a>,
+    s: usize,
+    e: usize,
+    options: &'a ReplayOptions,
+    warm: Option<&StateFitCache>,
+    emit: &mut impl FnMut(usize, Vector3<f64>),
+) -> (Predictor<'a, M>, state_fit::StateFit<'a, M>) {
+    let mut fit = state_fit::initial_state(plant, input, s, e, options, warm);
+    let predictor = match fit.resume.take() {
+        Some((predictor, fitted_q)) => {
+            for (i, q) in fitted_q.into_iter().enumerate() {
+                emit(s + i, q);
+            }
+            predictor
+        }
+        None => Predictor::start(plant, input, s, fit.state, options),
+    };
+    (predictor, fit)
 }
 
 /// Indices where prediction windows start: 0, then the first tick at or after each multiple of
@@ -323,19 +387,6 @@ fn hermite_tangent_row(
     j: usize,
 ) -> dynamics::nalgebra::SMatrix<f64, 1, 6> {
     va.row(j) * w[0] + va.row(j + 3) * w[1] + vb.row(j) * w[2] + vb.row(j + 3) * w[3]
-}
-
-/// Predicts ticks `s..e` from state `x0` at tick s, calling `emit(k, q_at_sample_times)` per tick.
-fn predict_window<M: LegModel>(
-    plant: &Plant<M>,
-    input: &ReplayInput<'_>,
-    s: usize,
-    e: usize,
-    x0: State,
-    options: &ReplayOptions,
-    emit: impl FnMut(usize, Vector3<f64>),
-) {
-    Predictor::start(plant, input, s, x0, options).run_to(e, emit);
 }
 
 /// What every step of a replay shares.
@@ -579,6 +630,40 @@ mod tests {
             // The velocity is fitted, not given: 1e-6 rad over 3 s leaves room for the fit only.
             assert!(worst < 1e-6, "horizon {horizon:?}: worst {worst:e} rad");
         }
+    }
+
+    #[test]
+    fn the_open_loop_stopped_when_asked_is_the_whole_open_loop_up_to_there() {
+        let (times, duty, q) = synthetic(3500, 0.002, Vector3::new(0.5, -1.0, 2.0));
+        let input = ReplayInput {
+            hold_times_secs: &times,
+            duty: [&duty[0], &duty[1], &duty[2]],
+            sample_times_secs: [&times, &times, &times],
+            measured_q_rad: [&q[0], &q[1], &q[2]],
+        };
+        let options = ReplayOptions {
+            delay_secs: 0.0,
+            horizon_secs: None,
+            state_fit_secs: 0.05,
+            max_step_secs: 0.008,
+        };
+        let whole = replay(&plant(), &input, &options);
+        let mut asked = Vec::new();
+        let stopped = open_loop_until(&plant(), &input, &options, |predicted| {
+            asked.push(predicted[0].len());
+            predicted[0].len() >= 2 * OPEN_LOOP_BLOCK_TICKS
+        });
+        // Asked after each block, stopped after the second; to the bit the whole run's ticks.
+        assert_eq!(asked, [OPEN_LOOP_BLOCK_TICKS, 2 * OPEN_LOOP_BLOCK_TICKS]);
+        for j in 0..JOINT_COUNT {
+            assert_eq!(
+                stopped.q_rad[j],
+                whole.q_rad[j][..2 * OPEN_LOOP_BLOCK_TICKS]
+            );
+        }
+        // Never done: the whole recording, not asked after the last block.
+        let never = open_loop_until(&plant(), &input, &options, |_| false);
+        assert_eq!(never.q_rad, whole.q_rad);
     }
 
     #[test]

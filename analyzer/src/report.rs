@@ -255,7 +255,9 @@ fn metrics_json(a: &Analysis, m: &Metrics) -> serde_json::Value {
     json!({"joints": joints, "link_ends": ends})
 }
 
-/// Per joint: how long the open loop stays within the threshold, and its RMSE there.
+/// Per joint: how long the open loop stays within the threshold, and its RMSE and largest error
+/// there. (No figure over the whole recording: a prediction that has spun off, 1400 turns in an
+/// hour, gives an RMSE nobody can use, and computing it would ask for the whole open loop.)
 fn open_loop_span_json(a: &Analysis) -> serde_json::Value {
     let joints: serde_json::Map<String, serde_json::Value> = a
         .joint_names
@@ -268,6 +270,7 @@ fn open_loop_span_json(a: &Analysis) -> serde_json::Value {
                     "within_s": s.within_secs,
                     "exceeded": s.exceeded,
                     "rmse_rad": s.rmse_rad,
+                    "max_rad": s.max_rad,
                     "samples": s.samples,
                 }),
             )
@@ -335,7 +338,6 @@ pub fn print_json(
         "horizon_s": a.options.horizon_secs,
         "horizon_windows": a.horizon_window_starts.len(),
         "k_step": metrics_json(a, &a.horizon),
-        "open_loop": metrics_json(a, &a.open_loop),
         "open_loop_span": open_loop_span_json(a),
         "diagnosis": diagnosis_json(a),
     });
@@ -343,7 +345,6 @@ pub fn print_json(
         // The same report for the file's nominal model, for the side-by-side comparison.
         value["nominal"] = json!({
             "k_step": metrics_json(n, &n.horizon),
-            "open_loop": metrics_json(n, &n.open_loop),
             "open_loop_span": open_loop_span_json(n),
         });
     }

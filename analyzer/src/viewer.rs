@@ -306,14 +306,15 @@ pub fn duty_lines(a: &Analysis) -> Vec<Line<'_>> {
 }
 
 /// The open-loop prediction of every joint (one prediction from the first measured state).
-fn open_loop_lines(a: &Analysis) -> Vec<Line<'_>> {
-    (0..JOINT_COUNT)
+fn open_loop_lines(a: &Analysis) -> Result<Vec<Line<'_>>> {
+    let open_loop = a.open_loop_whole()?;
+    Ok((0..JOINT_COUNT)
         .map(|j| Line {
             name: a.joint_names[j].clone(),
             color: JOINT_RGB[j],
-            values: Values::F64(Cow::Borrowed(&a.open_loop_q_rad[j])),
+            values: Values::F64(Cow::Borrowed(&open_loop[j])),
         })
-        .collect()
+        .collect())
 }
 
 /// Logs the whole analysis to `rec` (the blueprint separately: [`blueprint::send`]).
@@ -342,7 +343,7 @@ pub fn log_analysis(
         rec,
         a,
         OPEN_LOOP_ROOT,
-        &open_loop_lines(a),
+        &open_loop_lines(a)?,
         &open_rows,
         wall,
     )?;

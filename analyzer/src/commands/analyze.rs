@@ -12,7 +12,7 @@ use minibot_log::{
 
 use crate::Outcome;
 use crate::aligned_table;
-use crate::analysis::{self, AnalysisOptions};
+use crate::analysis::{self, AnalysisOptions, OpenLoopExtent};
 use crate::mcap_out;
 use crate::replay_data::ReplayData;
 use crate::report;
@@ -91,6 +91,12 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
     let options = AnalysisOptions {
         horizon_secs: args.horizon,
         state_fit_secs: args.state_fit,
+        // Only the viewer and the two per-tick files show the open loop past its spans.
+        open_loop: if args.no_rerun && args.export.is_none() && args.mcap_out.is_none() {
+            OpenLoopExtent::SpansOnly
+        } else {
+            OpenLoopExtent::Whole
+        },
     };
     // The tick columns become the replay's columns (and then the analysis's) without a copy:
     // an hour at 1 kHz is ~270 MB of raw columns.
@@ -109,6 +115,11 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
         })?;
         let params = ModelParams::from_metadata(values, META_ROBOT)
             .with_context(|| format!("in {}", rec.path.display()))?;
+        // Its open loop is reported (spans), never drawn or written.
+        let options = AnalysisOptions {
+            open_loop: OpenLoopExtent::SpansOnly,
+            ..options
+        };
         Some(analysis::analyse(
             data.clone(),
             log_time_nanos.clone(),

@@ -4,7 +4,7 @@ use dynamics::{LegParams, SpatialLeg};
 use rerun::log::{Chunk, LogMsg};
 
 use super::*;
-use crate::analysis::AnalysisOptions;
+use crate::analysis::{AnalysisOptions, OpenLoopExtent};
 use crate::metrics;
 
 fn tiny_analysis(n: usize) -> Analysis {
@@ -29,16 +29,16 @@ fn tiny_analysis(n: usize) -> Analysis {
         time_secs,
         duty: duty.map(|d| d.iter().map(|&x| x as f32).collect()),
         measured_q_rad: measured,
-        open_loop_q_rad: predicted.clone(),
+        open_loop_q_rad: Some(predicted.clone()),
         horizon_q_rad: predicted,
         horizon_window_starts: vec![0],
-        open_loop: stats.clone(),
         open_loop_span,
         horizon: stats,
         diagnosis,
         options: AnalysisOptions {
             horizon_secs: 0.5,
             state_fit_secs: 0.05,
+            open_loop: OpenLoopExtent::Whole,
         },
         model,
     }

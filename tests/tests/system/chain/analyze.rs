@@ -40,8 +40,20 @@ fn nominal_model_errors_are_non_zero_finite_and_sane() {
         .as_f64()
         .unwrap();
     assert!(o4.is_finite() && o4 > 0.0 && o4 < 0.05, "foot error {o4} m");
-    // Open loop the error is much larger: that is why the k-step figure is the one to read.
-    assert!(max_over_joints(&report["open_loop"], "max_rad") > 3.0 * k_max);
+    // Open loop the error grows until it leaves the threshold: that is why the k-step figure is
+    // the one to read.
+    let spans = report["open_loop_span"]["joints"].as_object().unwrap();
+    assert!(
+        spans.values().any(|s| s["exceeded"] == true),
+        "no joint's open loop left 0.1 rad in 3 s: {spans:?}"
+    );
+    // Without a viewer the open loop is predicted only until every joint has left the
+    // threshold; the figures are those of the whole open loop, to the bit.
+    let (report_only, code, stderr) = analyze_json(&file, &["--horizon", "0.1", "--no-rerun"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    for section in ["open_loop_span", "k_step", "diagnosis"] {
+        assert_eq!(report_only[section], report[section], "{section}");
+    }
     // The real rerun CLI accepts what we wrote.
     let verify = rerun_cli()
         .args(["rrd", "verify", rrd.to_str().unwrap()])
@@ -89,13 +101,14 @@ fn with_the_plants_own_parameters_the_chain_is_exact() {
     );
     let (report, code, stderr) = analyze_json(&file, &["--true-params", "--no-rerun"]);
     assert_eq!(code, Some(0), "{stderr}");
-    for section in ["k_step", "open_loop"] {
+    for section in ["k_step", "open_loop_span"] {
         let worst = max_over_joints(&report[section], "max_rad");
         assert!(worst < 1e-6, "{section}: max error {worst:e} rad");
     }
+    assert_whole_open_loop_within(&report);
     // And the nominal model on the same file is measurably off.
     let (nominal, _, _) = analyze_json(&file, &["--no-rerun"]);
-    assert!(max_over_joints(&nominal["open_loop"], "max_rad") > 1e-3);
+    assert!(max_over_joints(&nominal["open_loop_span"], "max_rad") > 1e-3);
 }
 
 #[test]
@@ -122,8 +135,19 @@ fn with_a_sticking_plant_the_replay_steps_as_the_sim_does() {
     );
     let (report, code, stderr) = analyze_json(&file, &["--true-params", "--no-rerun"]);
     assert_eq!(code, Some(0), "{stderr}");
-    let worst = max_over_joints(&report["open_loop"], "max_rad");
+    let worst = max_over_joints(&report["open_loop_span"], "max_rad");
     assert!(worst < 1e-6, "open loop: max error {worst:e} rad");
+    assert_whole_open_loop_within(&report);
+}
+
+/// Every joint's open loop stayed within the threshold over the whole recording (so its span's
+/// figures are the whole open loop's).
+fn assert_whole_open_loop_within(report: &serde_json::Value) {
+    let duration = report["duration_s"].as_f64().unwrap();
+    for (joint, span) in report["open_loop_span"]["joints"].as_object().unwrap() {
+        assert_eq!(span["exceeded"], false, "{joint}: {span}");
+        assert_eq!(span["within_s"].as_f64(), Some(duration), "{joint}: {span}");
+    }
 }
 
 #[test]
