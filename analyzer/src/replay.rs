@@ -607,15 +607,24 @@ mod tests {
         (times, duty, q)
     }
 
+    /// The replay's input for a synthetic recording whose joints are all read at the ticks.
+    fn sampled_at_the_ticks<'a>(
+        times: &'a [f64],
+        duty: &'a [Vec<f32>; JOINT_COUNT],
+        q: &'a [Vec<f64>; JOINT_COUNT],
+    ) -> ReplayInput<'a> {
+        ReplayInput {
+            hold_times_secs: times,
+            duty: [&duty[0], &duty[1], &duty[2]],
+            sample_times_secs: [times, times, times],
+            measured_q_rad: [&q[0], &q[1], &q[2]],
+        }
+    }
+
     #[test]
     fn replaying_the_plant_itself_reproduces_it_open_loop_and_per_window() {
         let (times, duty, q) = synthetic(1500, 0.002, Vector3::new(0.5, -1.0, 2.0));
-        let input = ReplayInput {
-            hold_times_secs: &times,
-            duty: [&duty[0], &duty[1], &duty[2]],
-            sample_times_secs: [&times, &times, &times],
-            measured_q_rad: [&q[0], &q[1], &q[2]],
-        };
+        let input = sampled_at_the_ticks(&times, &duty, &q);
         for horizon in [None, Some(0.5)] {
             let options = ReplayOptions {
                 delay_secs: 0.0,
@@ -635,12 +644,7 @@ mod tests {
     #[test]
     fn the_open_loop_stopped_when_asked_is_the_whole_open_loop_up_to_there() {
         let (times, duty, q) = synthetic(3500, 0.002, Vector3::new(0.5, -1.0, 2.0));
-        let input = ReplayInput {
-            hold_times_secs: &times,
-            duty: [&duty[0], &duty[1], &duty[2]],
-            sample_times_secs: [&times, &times, &times],
-            measured_q_rad: [&q[0], &q[1], &q[2]],
-        };
+        let input = sampled_at_the_ticks(&times, &duty, &q);
         let options = ReplayOptions {
             delay_secs: 0.0,
             horizon_secs: None,
@@ -737,12 +741,7 @@ mod tests {
             );
             before = d;
         }
-        let input = ReplayInput {
-            hold_times_secs: &times,
-            duty: [&duty[0], &duty[1], &duty[2]],
-            sample_times_secs: [&times, &times, &times],
-            measured_q_rad: [&q[0], &q[1], &q[2]],
-        };
+        let input = sampled_at_the_ticks(&times, &duty, &q);
         let worst = |delay_secs: f64| {
             let options = ReplayOptions {
                 delay_secs,
