@@ -233,7 +233,7 @@ mod tests {
     }
 
     #[test]
-    fn the_watch_tells_when_every_joint_has_passed_and_looks_at_each_tick_once() {
+    fn the_watch_tells_when_every_joint_has_passed_as_the_prediction_grows() {
         let measured = [0.0; 6];
         let (calm, off) = ([0.0; 6], [0.0, 0.0, 0.2, 0.0, 0.0, 0.0]);
         let late = [0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0];
