@@ -1,14 +1,17 @@
 //! The analysis in Rerun, laid out for a person: per joint one plot of the measured and the
 //! k-step-ahead predicted angle and one of the k-step error on its own axis, the commanded duties,
 //! the leg in 3D (O1–O4 line strips, measured and predicted, with the body outline and a ground
-//! grid), the open-loop prediction in its own tab. Timelines `time` (since the first tick, the
+//! grid), the open-loop prediction in its own tab (until [`crate::analysis::OpenLoopExtent::Drawn`]
+//! ends it, ten seconds after it has lost the measurement; the diagnosis log says where), the
+//! residual diagnosis as a text log. Timelines `time` (since the first tick, the
 //! default) and `wall_time` (when the file knows the realtime − monotonic offset).
 //!
 //! What goes into the .rrd is chosen so an hour at 1 kHz stays smaller than its recording (a
 //! Rerun row costs 8 bytes per timeline per entity plus 8 per f64, and compresses little):
 //! - each plot is one entity, so its lines share one time column;
 //! - plots take every tick up to [`MAX_PLOT_ROWS`] rows, else every n-th tick
-//!   (`n = ceil(ticks / MAX_PLOT_ROWS)`); the open-loop trace every 4n-th;
+//!   (`n = ceil(ticks / MAX_PLOT_ROWS)`); the open-loop trace, as far as it is drawn, within a
+//!   quarter of that budget;
 //! - the 3D leg at the rate of the file's `/tf` (`viz_rate_hz`).
 //!
 //! Every tick at full rate stays available in `--export` and `--mcap-out`.
@@ -32,7 +35,9 @@ const BLOCK_ROWS: usize = 250_000;
 /// The most rows a plot's entity gets: a line of 600 000 points is more than a screen shows
 /// (an hour at 1 kHz thinned to 167 Hz still has ~170 points per second of zoom).
 pub const MAX_PLOT_ROWS: usize = 600_000;
-/// The open-loop trace drifts slowly: it is thinned this much more than the other plots.
+/// The open-loop trace drifts slowly: its row budget is this much smaller than the other plots'
+/// (it only matters for a model whose open loop stays with an hour's measurement: one that loses
+/// it is drawn for ~10 s past that, every tick).
 const OPEN_LOOP_THINNING: usize = 4;
 /// The 3D leg's rate when the file has no `/tf` to take it from, Hz (the recorder's default
 /// `viz_rate_hz`).
@@ -307,7 +312,7 @@ pub fn duty_lines(a: &Analysis) -> Vec<Line<'_>> {
 
 /// The open-loop prediction of every joint (one prediction from the first measured state).
 fn open_loop_lines(a: &Analysis) -> Result<Vec<Line<'_>>> {
-    let open_loop = a.open_loop_whole()?;
+    let open_loop = a.open_loop_drawn()?;
     Ok((0..JOINT_COUNT)
         .map(|j| Line {
             name: a.joint_names[j].clone(),
@@ -338,15 +343,11 @@ pub fn log_analysis(
         }
     }
     send_lines(rec, a, DUTY_ROOT, &duty_lines(a), &rows, wall)?;
-    let open_rows: Vec<usize> = (0..n).step_by(stride * OPEN_LOOP_THINNING).collect();
-    send_lines(
-        rec,
-        a,
-        OPEN_LOOP_ROOT,
-        &open_loop_lines(a)?,
-        &open_rows,
-        wall,
-    )?;
+    let open_loop = open_loop_lines(a)?;
+    let open_ticks = a.open_loop_drawn()?[0].len().min(n);
+    let open_stride = stride_for(open_ticks, MAX_PLOT_ROWS / OPEN_LOOP_THINNING);
+    let open_rows: Vec<usize> = (0..open_ticks).step_by(open_stride).collect();
+    send_lines(rec, a, OPEN_LOOP_ROOT, &open_loop, &open_rows, wall)?;
     log_diagnosis(rec, a)?;
     log_leg(rec, a, options)
 }
@@ -368,8 +369,38 @@ fn log_diagnosis(rec: &RecordingStream, a: &Analysis) -> Result<()> {
         };
         rec.log(DIAGNOSIS_ROOT, &rerun::TextLog::new(text).with_level(level))?;
     }
+    if let Some(text) = open_loop_note(a)? {
+        // The level set, or the viewer shows the last entry's (a WARN) beside it.
+        let note = rerun::TextLog::new(text).with_level(rerun::TextLogLevel::INFO);
+        rec.log(DIAGNOSIS_ROOT, &note)?;
+    }
     rec.reset_time();
     Ok(())
+}
+
+/// Where the drawn open loop ends, when that is before the recording does: the spans it stops
+/// after, so an open-loop plot that stops is not taken for a recording that does.
+fn open_loop_note(a: &Analysis) -> Result<Option<String>> {
+    let drawn = a.open_loop_drawn()?[0].len();
+    let (Some(&end_secs), Some(&last_secs)) = (
+        drawn.checked_sub(1).and_then(|k| a.time_secs.get(k)),
+        a.time_secs.last(),
+    ) else {
+        return Ok(None);
+    };
+    if drawn >= a.time_secs.len() {
+        return Ok(None);
+    }
+    let passed_secs = a
+        .open_loop_span
+        .iter()
+        .map(|s| s.within_secs)
+        .fold(0.0, f64::max);
+    Ok(Some(format!(
+        "open loop drawn to {end_secs:.1} s of {last_secs:.1} s: every joint's error had passed \
+         {threshold} rad by {passed_secs:.2} s, and after that the prediction only spins off",
+        threshold = crate::metrics::OPEN_LOOP_THRESHOLD_RAD,
+    )))
 }
 
 /// The body outline (a rectangle in the z = 0 plane of the body frame), m.

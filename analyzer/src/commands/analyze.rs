@@ -91,11 +91,14 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
     let options = AnalysisOptions {
         horizon_secs: args.horizon,
         state_fit_secs: args.state_fit,
-        // Only the viewer and the two per-tick files show the open loop past its spans.
-        open_loop: if args.no_rerun && args.export.is_none() && args.mcap_out.is_none() {
-            OpenLoopExtent::SpansOnly
-        } else {
+        // The two per-tick files write every tick of the open loop; the viewer draws it until
+        // it has spun off; the report needs only its spans.
+        open_loop: if args.export.is_some() || args.mcap_out.is_some() {
             OpenLoopExtent::Whole
+        } else if !args.no_rerun {
+            OpenLoopExtent::Drawn
+        } else {
+            OpenLoopExtent::SpansOnly
         },
     };
     // The tick columns become the replay's columns (and then the analysis's) without a copy:

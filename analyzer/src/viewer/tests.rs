@@ -90,14 +90,40 @@ fn logs_each_plot_as_one_entity_on_both_timelines_and_the_leg_at_its_rate() {
         }
     }
     assert_eq!(rows["/duty"].0, 1001);
-    // The open loop every 4th tick: 250 rows + style.
-    assert_eq!(rows["/open_loop"].0, 251);
+    // The open loop too: 1000 ticks are within its quarter of the row budget.
+    assert_eq!(rows["/open_loop"].0, 1001);
     // 1000 ticks at 500 Hz over 2 s: the leg at 100 Hz is every 5th tick (200 rows) + style.
     assert_eq!(rows["/leg/measured"].0, 201, "{rows:?}");
     assert_eq!(rows["/leg/predicted"].0, 201);
     assert!(rows.contains_key("/leg/body"));
     // The residual diagnosis: one text log entry per joint.
     assert_eq!(rows["/diagnosis"].0, 3, "{rows:?}");
+}
+
+#[test]
+fn an_open_loop_drawn_for_part_of_the_run_is_plotted_that_far_and_says_where_it_stops() {
+    let mut a = tiny_analysis(1000);
+    let open_loop = a.open_loop_q_rad.as_mut().unwrap();
+    for column in open_loop.iter_mut() {
+        column.truncate(400);
+    }
+    a.options.open_loop = OpenLoopExtent::Drawn;
+    let (rec, storage) = rerun::RecordingStreamBuilder::new("test").memory().unwrap();
+    log_analysis(&rec, &a, None, &OPTIONS).unwrap();
+    rec.flush_blocking().unwrap();
+    let rows = logged(storage.take());
+    // The 400 ticks drawn + style; the other plots keep every tick.
+    assert_eq!(rows["/open_loop"].0, 401, "{rows:?}");
+    assert_eq!(rows["/joints/knee/angle"].0, 1001);
+    // The three joints' diagnoses and where the open loop stops (tick 399 at 2 ms: 0.8 s).
+    assert_eq!(rows["/diagnosis"].0, 4, "{rows:?}");
+    let note = open_loop_note(&a).unwrap().unwrap();
+    assert!(
+        note.starts_with("open loop drawn to 0.8 s of 2.0 s"),
+        "{note}"
+    );
+    // Drawn to the end, there is nothing to say.
+    assert_eq!(open_loop_note(&tiny_analysis(1000)).unwrap(), None);
 }
 
 #[test]
@@ -124,6 +150,9 @@ fn long_runs_are_thinned_to_the_plot_budget() {
     let stride = stride_for(ticks, MAX_PLOT_ROWS);
     assert_eq!(stride, 6);
     assert!(ticks.div_ceil(stride) <= MAX_PLOT_ROWS);
+    // Its open loop, when the model never loses the measurement: every 24th tick, as before
+    // the drawn open loop had its own budget.
+    assert_eq!(stride_for(ticks, MAX_PLOT_ROWS / OPEN_LOOP_THINNING), 24);
 }
 
 #[test]
