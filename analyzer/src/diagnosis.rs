@@ -159,7 +159,8 @@ fn derivative(t: &[f64], q: &[f64], k: usize, w: usize, second: bool) -> f64 {
 }
 
 /// R(ℓ) = Σ c_k·c_{k+ℓ} / Σ c_k², ℓ = 1 … L, summed as the centred residuals c come: the last L
-/// are kept twice over in `window` so they are one slice at every tick.
+/// are kept twice over in `window`, newest first, so at every tick they are one slice in the
+/// order of `sums` (a loop the compiler vectorises; each sum still adds in tick order).
 struct Autocorrelation<const L: usize> {
     window: Vec<f64>,
     /// Σ c_{m−ℓ}·c_m for ℓ = 1 … L, each in tick order.
@@ -178,15 +179,18 @@ impl<const L: usize> Autocorrelation<L> {
     }
 
     fn push(&mut self, c: f64) {
-        let at = self.ticks % L;
-        // window[at + L − ℓ] is c_{m−ℓ} (m = self.ticks), for ℓ ≤ min(L, m).
+        // c_m goes to slot L − 1 − (m mod L) and its copy L further on, so
+        // window[newest + i] is c_{m−1−i} for i < min(L, m), newest = (L − m mod L) mod L.
+        let r = self.ticks % L;
+        let newest = (L - r) % L;
         let lags = L.min(self.ticks);
-        let earlier = &self.window[at + L - lags..at + L];
-        for (lag, &before) in (1..=lags).zip(earlier.iter().rev()) {
-            self.sums[lag - 1] += before * c;
+        let earlier = &self.window[newest..newest + lags];
+        for (sum, &before) in self.sums[..lags].iter_mut().zip(earlier) {
+            *sum += before * c;
         }
-        self.window[at] = c;
-        self.window[at + L] = c;
+        let slot = L - 1 - r;
+        self.window[slot] = c;
+        self.window[slot + L] = c;
         self.ticks += 1;
     }
 
