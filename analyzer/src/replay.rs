@@ -343,7 +343,11 @@ fn advance<M: LegModel>(
                         let dy = f(y);
                         stage += 1;
                         if stage == 2 {
-                            a = Some(tangent::flow_jacobian(&f, y, &dy));
+                            a = Some(
+                                plant
+                                    .acceleration_jacobian(y, duties, &dy)
+                                    .unwrap_or_else(|| tangent::flow_jacobian(&f, y, &dy)),
+                            );
                         }
                         dy
                     },

@@ -28,6 +28,7 @@ mod leg_model;
 mod params;
 mod planar;
 mod plant;
+mod plant_jacobian;
 mod quadruped;
 mod simulate;
 mod spatial;

@@ -146,7 +146,7 @@ impl<M: LegModel> Plant<M> {
 
     /// The command's torque at each joint less its friction, except the dry friction of
     /// stick-slip joints, which [`Plant::resolve`] adds.
-    fn applied_torque_nm(
+    pub(crate) fn applied_torque_nm(
         &self,
         state: &LegState,
         command: &Command,

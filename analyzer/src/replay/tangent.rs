@@ -11,8 +11,11 @@
 //! ∂q̈/∂x_c ≈ (q̈(x + ε_c·e_c) − q̈(x)) / ε_c,          ε_c = 1e-7·max(|x_c|, 1)
 //! ```
 //!
-//! Six extra evaluations of f per step carry every column (a finite-difference Jacobian of six
-//! unknowns costs 24: six whole simulations of four). Freezing A over the step makes V
+//! The plant gives ∂q̈/∂x (`Plant::acceleration_jacobian`): ∂q̈/∂q by forward differences with
+//! the drive torque held, ∂q̈/∂q̇ in closed form; together about three evaluations of f per step
+//! where differencing all of f took six (on the hour's k-step: 0.92× the time, the same
+//! iterations, the report moved by 4e-10 of itself). A finite-difference Jacobian of six
+//! unknowns costs 24: six whole simulations of four. Freezing A over the step makes V
 //! second-order accurate in h (the midpoint rule for the variational equation) where the
 //! simulation is fourth-order: within 3e-4 of its column at 1 ms steps and 6e-3 at 2 ms in
 //! `the_carried_tangent_is_the_derivative_of_the_prediction` (a delay, interpolated joints). An
@@ -31,14 +34,13 @@ use super::State;
 /// ∂x/∂p of a simulated state: 6 state rows, one column per unknown of the state fit.
 pub(super) type Tangent = SMatrix<f64, 6, 6>;
 
+/// ∂q̈/∂x: the lower half of the flow's Jacobian.
+pub(super) type FlowJacobian = SMatrix<f64, 3, 6>;
+
 /// ∂q̈/∂x at `x` (the lower half of ∂f/∂x; the upper half is [0, I]), by forward differences
-/// of `f` from `fx = f(x)`.
-pub(super) fn flow_jacobian(
-    f: &impl Fn(&State) -> State,
-    x: &State,
-    fx: &State,
-) -> SMatrix<f64, 3, 6> {
-    let mut a = SMatrix::<f64, 3, 6>::zeros();
+/// of `f` from `fx = f(x)`: for a plant without `Plant::acceleration_jacobian`.
+pub(super) fn flow_jacobian(f: &impl Fn(&State) -> State, x: &State, fx: &State) -> FlowJacobian {
+    let mut a = FlowJacobian::zeros();
     for c in 0..6 {
         let eps = 1e-7 * x[c].abs().max(1.0);
         let mut y = *x;
@@ -54,7 +56,7 @@ pub(super) fn flow_jacobian(
 }
 
 /// V ← T·V for one RK4 step of `h` of V̇ = A·V, A = [[0, I], [a_lower]] (see the module doc).
-pub(super) fn propagate(a_lower: &SMatrix<f64, 3, 6>, h: f64, v: &mut Tangent) {
+pub(super) fn propagate(a_lower: &FlowJacobian, h: f64, v: &mut Tangent) {
     // A·W without forming A: its top rows are W's bottom rows, its bottom rows a_lower·W.
     let times_a = |w: &Tangent| -> Tangent {
         let bottom = a_lower * w;
