@@ -2,6 +2,7 @@
 //! an open-loop prediction, how long it stays useful.
 
 use dynamics::{LegModel, Vector3};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use minibot_log::JOINT_COUNT;
@@ -41,6 +42,15 @@ impl Accumulator {
         self.n += 1;
     }
 
+    /// Adds the sums of a later part of the same series.
+    fn merge(&mut self, later: &Accumulator) {
+        self.sum_sq += later.sum_sq;
+        if !(later.max <= self.max) {
+            self.max = later.max;
+        }
+        self.n += later.n;
+    }
+
     fn finish(&self) -> ErrorStats {
         ErrorStats {
             rmse: if self.n == 0 {
@@ -63,9 +73,13 @@ pub struct Metrics {
     pub link_end_m: [ErrorStats; 3],
 }
 
+/// Parts the link ends' ticks are summed in (see [`compute`]): enough for the cores to share
+/// the work beside the diagnosis's three joints.
+const LINK_END_PARTS: usize = 4;
+
 /// Errors of `predicted` against `measured` (per joint, one value per tick), with the link ends
 /// from `model`'s kinematics.
-pub fn compute<M: LegModel>(
+pub fn compute<M: LegModel + Sync>(
     model: &M,
     measured: [&[f64]; JOINT_COUNT],
     predicted: [&[f64]; JOINT_COUNT],
@@ -74,16 +88,34 @@ pub fn compute<M: LegModel>(
     let joint_rad = std::array::from_fn(|j| {
         ErrorStats::from_errors((0..n).map(|k| predicted[j][k] - measured[j][k]))
     });
-    let mut distances: [Accumulator; 3] = Default::default();
-    for k in 0..n {
-        let qm = Vector3::from_fn(|j, _| measured[j][k]);
-        let qp = Vector3::from_fn(|j, _| predicted[j][k]);
-        let (om, op) = (model.link_ends(&qm), model.link_ends(&qp));
-        for (i, d) in distances.iter_mut().enumerate() {
-            d.push((op[i + 1] - om[i + 1]).norm());
+    // The link ends (two forward kinematics per tick) in LINK_END_PARTS fixed parts of the
+    // ticks, side by side, their sums added in part order: the same figures on any number of
+    // cores.
+    let part_ticks = n.div_ceil(LINK_END_PARTS).max(1);
+    let parts: Vec<[Accumulator; 3]> = (0..n)
+        .step_by(part_ticks)
+        .collect::<Vec<_>>()
+        .into_par_iter()
+        .map(|start| {
+            let mut distances: [Accumulator; 3] = Default::default();
+            for k in start..(start + part_ticks).min(n) {
+                let qm = Vector3::from_fn(|j, _| measured[j][k]);
+                let qp = Vector3::from_fn(|j, _| predicted[j][k]);
+                let (om, op) = (model.link_ends(&qm), model.link_ends(&qp));
+                for (i, d) in distances.iter_mut().enumerate() {
+                    d.push((op[i + 1] - om[i + 1]).norm());
+                }
+            }
+            distances
+        })
+        .collect();
+    let link_end_m = std::array::from_fn(|i| {
+        let mut total = Accumulator::default();
+        for part in &parts {
+            total.merge(&part[i]);
         }
-    }
-    let link_end_m = std::array::from_fn(|i| distances[i].finish());
+        total.finish()
+    });
     Metrics {
         joint_rad,
         link_end_m,

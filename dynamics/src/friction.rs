@@ -174,11 +174,22 @@ const SUBSTEP_OVER_STICK_TIME_CONSTANT: f64 = 0.25;
 /// sine recording.
 const TANH_SATURATED_ABOVE: f64 = 20.0;
 
-/// tanh(x), with the saturated range answered without libm: the same value to the bit
-/// (`tanh_is_one_to_the_bit_where_it_is_cut_short` checks it against libm).
+/// From here up to [`TANH_SATURATED_ABOVE`] tanh is `1 − 2/(e^(2|x|) + 1)`: one `exp` where libm
+/// takes an `expm1` and a division, within 2.2e-16 of libm's (a few ulps of the result, which is
+/// at least 0.46 here). Below it the subtraction would cancel (the relative error grows as
+/// 2e-16/|x|), so libm's tanh stays; a joint spends little time that slow (|q̇| < 0.025 rad/s at
+/// ω_s = 0.05). On the hour's sine recording this made the k-step replay 0.92× the time.
+const TANH_BY_EXP_ABOVE: f64 = 0.5;
+
+/// tanh(x): ±1 exactly where it is (libm's value to the bit), by one `exp` between
+/// [`TANH_BY_EXP_ABOVE`] and there, libm's tanh below (`smooth_sign_is_tanh` checks all three
+/// against libm).
 fn smooth_sign(x: f64) -> f64 {
-    if x.abs() >= TANH_SATURATED_ABOVE {
+    let a = x.abs();
+    if a >= TANH_SATURATED_ABOVE {
         1f64.copysign(x)
+    } else if a >= TANH_BY_EXP_ABOVE {
+        (1.0 - 2.0 / ((2.0 * a).exp() + 1.0)).copysign(x)
     } else {
         x.tanh()
     }
@@ -295,6 +306,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn smooth_sign_is_tanh() {
+        // Every 2^-16 from 0 to the saturation, both signs: odd to the bit, libm's own value
+        // below TANH_BY_EXP_ABOVE, within 2.2e-16 of it above (1 ulp of 1), and never
+        // decreasing (also across the switch).
+        let mut previous = -1.0;
+        let mut x = -TANH_SATURATED_ABOVE;
+        while x <= TANH_SATURATED_ABOVE {
+            let got = smooth_sign(x);
+            assert_eq!(smooth_sign(-x).to_bits(), (-got).to_bits(), "x = {x}");
+            if x.abs() < TANH_BY_EXP_ABOVE {
+                assert_eq!(got.to_bits(), x.tanh().to_bits(), "x = {x}");
+            } else {
+                assert!(
+                    (got - x.tanh()).abs() <= 2.3e-16,
+                    "x = {x}: {got} against {}",
+                    x.tanh()
+                );
+            }
+            assert!(got >= previous, "x = {x}: {got} after {previous}");
+            previous = got;
+            x += 1.0 / 65536.0;
+        }
+        assert_eq!(smooth_sign(0.0).to_bits(), 0f64.to_bits());
+        assert_eq!(smooth_sign(-0.0).to_bits(), (-0f64).to_bits());
+    }
+
+    #[test]
     fn tanh_is_one_to_the_bit_where_it_is_cut_short() {
         // Every 2^-20 from 20 to 22 (where libm's own cut-off is) and a few beyond.
         let mut x = TANH_SATURATED_ABOVE;
@@ -307,8 +345,7 @@ mod tests {
         assert_eq!(smooth_sign(f64::INFINITY), 1.0);
         assert_eq!(smooth_sign(f64::NEG_INFINITY), -1.0);
         assert!(smooth_sign(f64::NAN).is_nan());
-        // Below the cut it is libm's tanh itself.
-        assert_eq!(smooth_sign(19.99).to_bits(), 19.99f64.tanh().to_bits());
+        // Below the cut it is not yet 1.
         assert!(smooth_sign(18.0) < 1.0);
     }
 
@@ -340,8 +377,10 @@ mod tests {
             stribeck_velocity_rad_s: 0.7,
             ..JointFriction::default()
         };
+        // tanh as this file computes it (`smooth_sign_is_tanh` holds it to libm's within 1 ulp
+        // of 1): the formula is what is checked here, to the bit.
         for qd in [-3.0, -0.01, 0.0, 1e-9, 0.02, 5.0] {
-            let before = 0.05 * (qd / 0.02f64).tanh() + 0.01 * qd;
+            let before = 0.05 * smooth_sign(qd / 0.02f64) + 0.01 * qd;
             assert_eq!(f.friction_torque_nm(qd).to_bits(), before.to_bits());
         }
     }

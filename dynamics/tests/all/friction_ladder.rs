@@ -31,16 +31,21 @@ fn trajectory_hash(sim: &Simulation<SpatialLeg>) -> u64 {
 /// and the current limit (commit b2206c2's model, the same scenarios without the new fields),
 /// with std's sin/cos (the trig table was removed afterwards, which changed the last bits of
 /// every trajectory; recomputed on the branch that removed it, before the ladder was merged).
+///
+/// The torque runs' hash was recomputed once more when the friction's tanh became one `exp`
+/// between |x| = 0.5 and 20 (`friction.rs`, `TANH_BY_EXP_ABOVE`; within 1 ulp of 1 of libm's):
+/// with libm's tanh this code gave 0xbc37_6137_5ad9_00b8 for them, b2206c2's hash, so the new
+/// value is the model before the ladder with the new tanh. The duty runs' hashes did not move.
 const BEFORE_THE_LADDER: [(DecayMode, u64, u64); 2] = [
     (
         DecayMode::Fast,
         0x24f2_07e2_1f99_cb8c,
-        0xbc37_6137_5ad9_00b8,
+        0xaf08_39f9_e5b3_fd3e,
     ),
     (
         DecayMode::Slow,
         0x28ea_2414_9e19_f146,
-        0xbc37_6137_5ad9_00b8,
+        0xaf08_39f9_e5b3_fd3e,
     ),
 ];
 
