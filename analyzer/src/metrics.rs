@@ -151,8 +151,7 @@ impl OpenLoopSpan {
         let mut within = Accumulator::default();
         let mut exceeded_at = None;
         for (k, e) in errors.enumerate() {
-            // A NaN (a diverged prediction) counts as exceeding.
-            if !(e.abs() <= threshold_rad) {
+            if exceeds(e, threshold_rad) {
                 exceeded_at = Some(k);
                 break;
             }
@@ -172,6 +171,12 @@ impl OpenLoopSpan {
             samples: stats.samples,
         }
     }
+}
+
+/// Whether an open-loop error ends the span: past the threshold, or NaN (a diverged
+/// prediction). The one rule of [`OpenLoopSpan::new`] and [`SpanWatch`].
+fn exceeds(error_rad: f64, threshold_rad: f64) -> bool {
+    !(error_rad.abs() <= threshold_rad)
 }
 
 /// Per joint, the open-loop span of `predicted` against `measured`, over the ticks predicted
@@ -222,11 +227,10 @@ impl SpanWatch {
         for j in 0..JOINT_COUNT {
             if !self.passed[j] {
                 let from = self.scanned[j];
-                // As in `OpenLoopSpan::new`: a NaN counts as passing.
                 self.passed[j] = predicted[j][from..]
                     .iter()
                     .zip(&measured[j][from..])
-                    .any(|(p, m)| !((p - m).abs() <= self.threshold_rad));
+                    .any(|(p, m)| exceeds(p - m, self.threshold_rad));
                 self.scanned[j] = predicted[j].len();
             }
         }

@@ -102,6 +102,11 @@ pub fn replay_warm<M: LegModel + Sync>(
     let options = &substepped(plant, options);
     let window_starts = window_starts(input.hold_times_secs, options.horizon_secs);
     let warm = warm.filter(|w| w.windows.len() == window_starts.len());
+    let context = Context {
+        plant,
+        input,
+        options,
+    };
     // Each window is predicted on its own (rayon spreads them over the cores), straight into its
     // part of the output columns: no per-window columns to concatenate (an hour at 1 kHz would
     // hold a second copy of ~86 MB per run for the length of the concatenation).
@@ -131,8 +136,7 @@ pub fn replay_warm<M: LegModel + Sync>(
                     out[j][k - s] = q[j];
                 }
             };
-            let (mut predictor, fit) =
-                start_window(plant, input, s, e, options, cached, &mut write);
+            let (mut predictor, fit) = start_window(context, (s, e), cached, &mut write);
             predictor.run_to(e, write);
             (fit.cache, fit.simulations, fit.tangent_simulations)
         })
@@ -176,9 +180,13 @@ pub fn open_loop_until<M: LegModel>(
         }
     }
     if n > 0 {
-        let (mut predictor, _) = start_window(plant, input, 0, n, options, None, &mut |_, q| {
-            push(&mut q_rad, q)
-        });
+        let context = Context {
+            plant,
+            input,
+            options,
+        };
+        let (mut predictor, _) =
+            start_window(context, (0, n), None, &mut |_, q| push(&mut q_rad, q));
         while predictor.k < n {
             let e = ((predictor.k / OPEN_LOOP_BLOCK_TICKS + 1) * OPEN_LOOP_BLOCK_TICKS).min(n);
             predictor.run_to(e, |_, q| push(&mut q_rad, q));
@@ -212,15 +220,12 @@ fn substepped<M: LegModel>(plant: &Plant<M>, options: &ReplayOptions) -> ReplayO
 /// tick it did not. (That simulation started from the fitted state itself, so the window goes
 /// on from where it stopped: the fit window is not simulated twice.)
 fn start_window<'a, M: LegModel>(
-    plant: &'a Plant<M>,
-    input: &'a ReplayInput<'a>,
-    s: usize,
-    e: usize,
-    options: &'a ReplayOptions,
+    context: Context<'a, M>,
+    (s, e): (usize, usize),
     warm: Option<&StateFitCache>,
     emit: &mut impl FnMut(usize, Vector3<f64>),
 ) -> (Predictor<'a, M>, state_fit::StateFit<'a, M>) {
-    let mut fit = state_fit::initial_state(plant, input, s, e, options, warm);
+    let mut fit = state_fit::initial_state(context, (s, e), warm);
     let predictor = match fit.resume.take() {
         Some((predictor, fitted_q)) => {
             for (i, q) in fitted_q.into_iter().enumerate() {
@@ -228,7 +233,7 @@ fn start_window<'a, M: LegModel>(
             }
             predictor
         }
-        None => Predictor::start(plant, input, s, fit.state, options),
+        None => Predictor::start(context, s, fit.state),
     };
     (predictor, fit)
 }
@@ -431,19 +436,10 @@ type TickTangent = dynamics::nalgebra::SMatrix<f64, 3, 6>;
 
 impl<'a, M: LegModel> Predictor<'a, M> {
     /// A prediction from state `x0` at tick `s`.
-    fn start(
-        plant: &'a Plant<M>,
-        input: &'a ReplayInput<'a>,
-        s: usize,
-        x0: State,
-        options: &'a ReplayOptions,
-    ) -> Self {
+    fn start(context: Context<'a, M>, s: usize, x0: State) -> Self {
+        let Context { input, options, .. } = context;
         Self {
-            context: Context {
-                plant,
-                input,
-                options,
-            },
+            context,
             k: s,
             x: x0,
             prev: None,
@@ -455,17 +451,10 @@ impl<'a, M: LegModel> Predictor<'a, M> {
     }
 
     /// As [`Predictor::start`], carrying ∂x/∂p from `v0` = ∂x0/∂p (see [`Predictor::run_tangent_to`]).
-    fn start_with_tangent(
-        plant: &'a Plant<M>,
-        input: &'a ReplayInput<'a>,
-        s: usize,
-        x0: State,
-        v0: Tangent,
-        options: &'a ReplayOptions,
-    ) -> Self {
+    fn start_with_tangent(context: Context<'a, M>, s: usize, x0: State, v0: Tangent) -> Self {
         Self {
             tangent: Some((v0, None)),
-            ..Self::start(plant, input, s, x0, options)
+            ..Self::start(context, s, x0)
         }
     }
 
@@ -794,14 +783,18 @@ mod tests {
                 state_fit_secs: 0.05,
                 max_step_secs,
             };
+            let context = Context {
+                plant: &p,
+                input: &input,
+                options: &options,
+            };
             let predict = |x: State| {
                 let mut out = Vec::new();
-                Predictor::start(&p, &input, s, x, &options).run_to(e, |_, q| out.push(q));
+                Predictor::start(context, s, x).run_to(e, |_, q| out.push(q));
                 out
             };
             let mut carried = Vec::new();
-            let mut predictor =
-                Predictor::start_with_tangent(&p, &input, s, x0, Tangent::identity(), &options);
+            let mut predictor = Predictor::start_with_tangent(context, s, x0, Tangent::identity());
             predictor.run_tangent_to(e, |_, _, rows| carried.push(*rows));
             // Not trivially right: the tangent has moved away from the identity.
             assert!(carried.last().unwrap()[(0, 3)] > 1e-2);

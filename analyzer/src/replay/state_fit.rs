@@ -25,10 +25,10 @@
 //! still converge linearly there); docs/analyzer.md lists the rest.
 
 use dynamics::nalgebra::SVector;
-use dynamics::{LegModel, LegState, Plant, Vector3};
+use dynamics::{LegModel, LegState, Vector3};
 use minibot_log::JOINT_COUNT;
 
-use super::{Predictor, ReplayInput, ReplayOptions, State, Tangent, WARM_STATE_FITS};
+use super::{Context, Predictor, State, Tangent, WARM_STATE_FITS};
 use crate::least_squares;
 
 /// A fit's solution and its last Jacobian, for a warm start (see `WarmStart`).
@@ -59,13 +59,15 @@ pub(super) struct StateFit<'a, M> {
 /// joint is sampled away from the hold's start (so its first reading is not the angle at t_s),
 /// the angles too; otherwise the angles are the readings.
 pub(super) fn initial_state<'a, M: LegModel>(
-    plant: &'a Plant<M>,
-    input: &'a ReplayInput<'a>,
-    s: usize,
-    e: usize,
-    options: &'a ReplayOptions,
+    context: Context<'a, M>,
+    (s, e): (usize, usize),
     warm: Option<&StateFitCache>,
 ) -> StateFit<'a, M> {
+    let Context {
+        plant,
+        input,
+        options,
+    } = context;
     let t = input.hold_times_secs;
     let q_read = input.measured(s);
     let fit_end = (s + 1..e)
@@ -109,14 +111,14 @@ pub(super) fn initial_state<'a, M: LegModel>(
             (0..unknowns).map(|_| Vec::with_capacity(rows)).collect()
         });
         let mut predictor = match carry {
-            false => Predictor::start(plant, input, s, start_state(p), options),
+            false => Predictor::start(context, s, start_state(p)),
             true => {
                 let v0 = Tangent::from_fn(|row, c| {
                     let of_v = c < 3 && row == c + 3;
                     let of_offset = c >= 3 && row == c - 3;
                     if of_v || of_offset { 1.0 } else { 0.0 }
                 });
-                Predictor::start_with_tangent(plant, input, s, start_state(p), v0, options)
+                Predictor::start_with_tangent(context, s, start_state(p), v0)
             }
         };
         predictor.run_tangent_to(fit_end + 1, |k, q, dq_dp| {
