@@ -20,7 +20,7 @@
 //! measurements (`replay/state_fit.rs`); the fit's last simulation is the window's first ticks.
 
 use dynamics::nalgebra::SVector;
-use dynamics::{LegModel, Plant, Vector3, rk4_step};
+use dynamics::{JointAngles, LegModel, Plant, Vector3, rk4_step};
 
 use minibot_log::JOINT_COUNT;
 use rayon::prelude::*;
@@ -335,7 +335,11 @@ fn advance<M: LegModel>(
             arrivals.next += 1;
         }
         duties.push((arrivals.duty(input), (b - at) / (b - a)));
-        let f = |x: &State| plant.derivative_blended(x, duties);
+        // The step's later stages take their angles' sines and cosines from the step's start
+        // by the addition theorem (`JointAngles::moved_to`): three of four `sin_cos` sets.
+        let start = JointAngles::new(x.fixed_rows::<3>(0).into_owned());
+        let angles_at = |y: &State| start.moved_to(y.fixed_rows::<3>(0).into_owned());
+        let f = |y: &State| plant.derivative_blended_at(y, duties, &angles_at(y));
         match tangent.as_deref_mut() {
             None => x = rk4_step(|_, x| f(x), 0.0, &x, h),
             Some(v) => {
@@ -345,12 +349,13 @@ fn advance<M: LegModel>(
                 let mut a = None;
                 x = rk4_step(
                     |_, y| {
-                        let dy = f(y);
+                        let angles = angles_at(y);
+                        let dy = plant.derivative_blended_at(y, duties, &angles);
                         stage += 1;
                         if stage == 2 {
                             a = Some(
                                 plant
-                                    .acceleration_jacobian(y, duties, &dy)
+                                    .acceleration_jacobian(y, duties, &dy, &angles)
                                     .unwrap_or_else(|| tangent::flow_jacobian(&f, y, &dy)),
                             );
                         }

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use crate::LegParams;
+use crate::{JointAngles, LegParams};
 
 /// The terms of the equations of motion at one state:
 ///
@@ -39,6 +39,15 @@ pub trait LegModel {
     /// M(q) and its partial derivatives `[∂M/∂q2, ∂M/∂q3]` (∂M/∂q1 is zero).
     fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 2]);
 
+    /// [`LegModel::mass_matrix_with_partials`] at `angles.q_rad`, the sines and cosines taken
+    /// from `angles` (those of [`JointAngles::new`] give the same matrices to the bit).
+    fn mass_matrix_with_partials_at(
+        &self,
+        angles: &JointAngles,
+    ) -> (Matrix3<f64>, [Matrix3<f64>; 2]) {
+        self.mass_matrix_with_partials(&angles.q_rad)
+    }
+
     /// M(q), kg·m².
     fn mass_matrix(&self, q_rad: &Vector3<f64>) -> Matrix3<f64> {
         self.mass_matrix_with_partials(q_rad).0
@@ -73,6 +82,12 @@ pub trait LegModel {
             coriolis_torque_nm: christoffel_torque(&partials, qd_rad_s),
             gravity_torque_nm: self.gravity_torque(q_rad),
         }
+    }
+
+    /// [`LegModel::dynamics_terms`] at `angles.q_rad`, with the angles' sines and cosines
+    /// taken from `angles` (those of [`JointAngles::new`] give the same terms to the bit).
+    fn dynamics_terms_at(&self, angles: &JointAngles, qd_rad_s: &Vector3<f64>) -> DynamicsTerms {
+        self.dynamics_terms(&angles.q_rad, qd_rad_s)
     }
 
     /// C(q, q̇) from the Christoffel symbols, N·m·s/rad.

@@ -24,6 +24,7 @@ mod encoder;
 mod error;
 mod friction;
 mod integrate;
+mod joint_angles;
 mod leg_model;
 mod params;
 mod planar;
@@ -40,6 +41,7 @@ pub use encoder::Encoder;
 pub use error::{InvalidParameter, SimError};
 pub use friction::{FrictionModel, JointFriction};
 pub use integrate::{AdaptiveOptions, Dop853, Dopri5, IntegrationStats, rk4_step};
+pub use joint_angles::JointAngles;
 pub use leg_model::{DynamicsTerms, LegModel};
 pub use params::{
     BodyParams, LegParams, PAPER_GRAVITY_M_S2, Preset, STANDARD_GRAVITY_M_S2, UnknownName,

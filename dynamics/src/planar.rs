@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use crate::{DynamicsTerms, LegModel, LegParams};
+use crate::{DynamicsTerms, JointAngles, LegModel, LegParams};
 
 /// The paper's planar model of one leg.
 ///
@@ -47,9 +47,12 @@ struct Trig {
 
 impl Trig {
     fn new(q: &Vector3<f64>) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s3, c3) = q[2].sin_cos();
+        Self::of(&JointAngles::new(*q))
+    }
+
+    fn of(angles: &JointAngles) -> Self {
+        let [s1, s2, s3] = angles.sin.into();
+        let [c1, c2, c3] = angles.cos.into();
         // Angle sums by the addition theorems: three sin_cos calls instead of six.
         let s23 = s2 * c3 + c2 * s3;
         let c23 = c2 * c3 - s2 * s3;
@@ -183,6 +186,13 @@ impl LegModel for PlanarLeg {
         self.mass_terms(&Trig::new(q_rad))
     }
 
+    fn mass_matrix_with_partials_at(
+        &self,
+        angles: &JointAngles,
+    ) -> (Matrix3<f64>, [Matrix3<f64>; 2]) {
+        self.mass_terms(&Trig::of(angles))
+    }
+
     fn gravity_torque(&self, q_rad: &Vector3<f64>) -> Vector3<f64> {
         self.gravity_terms(&Trig::new(q_rad))
     }
@@ -224,7 +234,11 @@ impl LegModel for PlanarLeg {
     }
 
     fn dynamics_terms(&self, q_rad: &Vector3<f64>, qd_rad_s: &Vector3<f64>) -> DynamicsTerms {
-        let t = Trig::new(q_rad);
+        self.dynamics_terms_at(&JointAngles::new(*q_rad), qd_rad_s)
+    }
+
+    fn dynamics_terms_at(&self, angles: &JointAngles, qd_rad_s: &Vector3<f64>) -> DynamicsTerms {
+        let t = Trig::of(angles);
         DynamicsTerms {
             mass_matrix: self.mass_matrix_closed(&t),
             coriolis_torque_nm: self.coriolis_closed(&t, qd_rad_s),

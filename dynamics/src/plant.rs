@@ -2,8 +2,11 @@
 
 use nalgebra::{Matrix3, SVector, Vector3};
 
+use crate::leg_model::solve_spd;
 use crate::stiction::{self, StickSlipJoint};
-use crate::{FrictionModel, JointActuator, JointFriction, LegModel, SimError, rk4_step};
+use crate::{
+    FrictionModel, JointActuator, JointAngles, JointFriction, LegModel, SimError, rk4_step,
+};
 
 /// Joint angles and velocities of one leg.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -96,7 +99,7 @@ impl<M: LegModel> Plant<M> {
         state: &LegState,
         command: &Command,
     ) -> Result<Vector3<f64>, SimError> {
-        Ok(self.resolve(state, command, None)?.0)
+        Ok(self.resolve(state, command, None, None)?.0)
     }
 
     /// The drives' reflected rotor inertias N²·J_m (zero without actuators), kg·m².
@@ -113,7 +116,7 @@ impl<M: LegModel> Plant<M> {
         state: &LegState,
         command: &Command,
     ) -> Result<Vector3<f64>, SimError> {
-        Ok(self.resolve(state, command, None)?.1)
+        Ok(self.resolve(state, command, None, None)?.1)
     }
 
     /// Joint torques τ (friction included) and accelerations q̈, with `external_nm` (a contact:
@@ -124,6 +127,7 @@ impl<M: LegModel> Plant<M> {
         state: &LegState,
         command: &Command,
         external_nm: Option<&Vector3<f64>>,
+        angles: Option<&JointAngles>,
     ) -> Result<(Vector3<f64>, Vector3<f64>), SimError> {
         let (q, qd) = (&state.q_rad, &state.qd_rad_s);
         let mut applied = self.applied_torque_nm(state, command)?;
@@ -131,15 +135,17 @@ impl<M: LegModel> Plant<M> {
             applied += external;
         }
         let armature = self.armature_kg_m2();
-        let Some(joints) = self.stick_slip_joints(qd) else {
-            let qdd = self
-                .model
-                .forward_dynamics_with_armature(q, qd, &applied, &armature);
-            return Ok((applied, qdd));
+        let terms = match angles {
+            Some(angles) => self.model.dynamics_terms_at(angles, qd),
+            None => self.model.dynamics_terms(q, qd),
         };
-        let terms = self.model.dynamics_terms(q, qd);
+        // `LegModel::forward_dynamics_with_armature`'s operations, on terms that may come from
+        // known angles.
         let mass = terms.mass_matrix + Matrix3::from_diagonal(&armature);
         let rhs = applied - terms.coriolis_torque_nm - terms.gravity_torque_nm;
+        let Some(joints) = self.stick_slip_joints(qd) else {
+            return Ok((applied, solve_spd(&mass, &rhs)));
+        };
         let (dry_friction, qdd) = stiction::resolve(&mass, &rhs, qd, &joints);
         Ok((applied - dry_friction, qdd))
     }
@@ -263,7 +269,7 @@ impl<M: LegModel> Plant<M> {
     ) -> SVector<f64, 6> {
         let state = LegState::from_vector(x);
         let qdd = self
-            .resolve(&state, command, Some(external_nm))
+            .resolve(&state, command, Some(external_nm), None)
             .map(|(_, qdd)| qdd)
             .unwrap_or_else(|_| Vector3::repeat(f64::NAN));
         SVector::<f64, 6>::from_fn(|i, _| if i < 3 { x[i + 3] } else { qdd[i - 3] })
@@ -296,6 +302,27 @@ impl<M: LegModel> Plant<M> {
             Some(command) => self.derivative(x, &command),
             None => SVector::<f64, 6>::repeat(f64::NAN),
         }
+    }
+
+    /// [`Plant::derivative_blended`] with the sines and cosines of x's angles taken from
+    /// `angles` (whose `q_rad` are x's angles): for an integrator that knows them near this
+    /// state ([`JointAngles::moved_to`]). With [`JointAngles::new`] it is
+    /// [`Plant::derivative_blended`] to the bit.
+    pub fn derivative_blended_at(
+        &self,
+        x: &SVector<f64, 6>,
+        duties: &[(Vector3<f64>, f64)],
+        angles: &JointAngles,
+    ) -> SVector<f64, 6> {
+        debug_assert_eq!(angles.q_rad, x.fixed_rows::<3>(0));
+        let qdd = self
+            .blended_command(x, duties)
+            .and_then(|command| {
+                let state = LegState::from_vector(x);
+                self.resolve(&state, &command, None, Some(angles)).ok()
+            })
+            .map_or(Vector3::repeat(f64::NAN), |(_, qdd)| qdd);
+        SVector::<f64, 6>::from_fn(|i, _| if i < 3 { x[i + 3] } else { qdd[i - 3] })
     }
 
     /// The command [`Plant::derivative_blended`] applies at state `x`: [`Command::Duty`] for

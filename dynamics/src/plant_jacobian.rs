@@ -13,19 +13,24 @@
 //! ```
 //!
 //! The position columns are the forward differences of the whole model to the bit (the drive
-//! torque does not depend on q); the velocity columns need M and its partials once at q (no
-//! trigonometry per column) and one more evaluation of the drive torques, one scalar function
-//! per joint, differenced all three at once.
+//! torque does not depend on q), as an RK4 stage evaluates it: the moved angles' sines and
+//! cosines from x's by [`crate::JointAngles::moved_to`], so no column calls `sin_cos`; the
+//! velocity columns need M and its partials once at q (from the same angles) and one more
+//! evaluation of the drive torques, one scalar function per joint, differenced all three at
+//! once.
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use crate::leg_model::inverse_spd;
-use crate::{LegModel, LegState, Plant};
+use crate::leg_model::solve_spd;
+use crate::{JointAngles, LegModel, LegState, Plant};
 
 impl<M: LegModel> Plant<M> {
     /// ∂q̈/∂x at `x = [q; q̇]` under `duties` (as [`Plant::derivative_blended`] takes them):
-    /// [∂q̈/∂q | ∂q̈/∂q̇], 1/s² and 1/s. `fx` is `derivative_blended(x, duties)`, which a caller
-    /// stepping the plant has already (an RK4 stage). `None` without actuators, with a
+    /// [∂q̈/∂q | ∂q̈/∂q̇], 1/s² and 1/s. `fx` is `derivative_blended_at(x, duties, angles)`,
+    /// which a caller stepping the plant has already (an RK4 stage); `angles` are x's angles with
+    /// their sines and cosines, and the moved angles' are taken from them
+    /// ([`crate::JointAngles::moved_to`]). `None` without actuators, with a
     /// stick-slip joint (whose q̈ jumps at the stick band's edge) or for a command that does not
     /// suit the plant.
     pub fn acceleration_jacobian(
@@ -33,6 +38,7 @@ impl<M: LegModel> Plant<M> {
         x: &SVector<f64, 6>,
         duties: &[(Vector3<f64>, f64)],
         fx: &SVector<f64, 6>,
+        angles: &JointAngles,
     ) -> Option<SMatrix<f64, 3, 6>> {
         if self.actuators.is_none() || self.max_rk4_step_secs().is_some() {
             return None;
@@ -47,11 +53,16 @@ impl<M: LegModel> Plant<M> {
         let armature = self.armature_kg_m2();
         let mut jacobian = SMatrix::<f64, 3, 6>::zeros();
 
-        // ∂q̈/∂q: the drive torque held, as `Plant::derivative` computes q̈ (the same bits).
+        // ∂q̈/∂q: the drive torque held, as `Plant::derivative_blended_at` computes q̈ (the
+        // same bits), the moved angles' trig from x's.
         let tau = torque_at(qd)?;
         let qdd_at = |q: &Vector3<f64>| {
-            self.model
-                .forward_dynamics_with_armature(q, &qd, &tau, &armature)
+            let terms = self.model.dynamics_terms_at(&angles.moved_to(*q), &qd);
+            let mass = terms.mass_matrix + Matrix3::from_diagonal(&armature);
+            solve_spd(
+                &mass,
+                &(tau - terms.coriolis_torque_nm - terms.gravity_torque_nm),
+            )
         };
         let qdd = fx.fixed_rows::<3>(3).into_owned();
         for k in 0..3 {
@@ -65,7 +76,7 @@ impl<M: LegModel> Plant<M> {
         // ∂q̈/∂q̇ in closed form.
         let h = qd.map(|v| DRIVE_STEP * v.abs().max(1.0));
         let up = torque_at(qd + h)?;
-        let (mass, [dm2, dm3]) = self.model.mass_matrix_with_partials(&q);
+        let (mass, [dm2, dm3]) = self.model.mass_matrix_with_partials_at(angles);
         let coriolis = coriolis_velocity_jacobian(&[dm2, dm3], &qd);
         let rhs = Matrix3::from_fn(|i, l| {
             let drive = if i == l {
@@ -145,8 +156,10 @@ mod tests {
         ];
         for x in &states {
             for d in duties {
-                let fx = plant.derivative_blended(x, d);
-                let got = plant.acceleration_jacobian(x, d, &fx).unwrap();
+                let angles = JointAngles::new(x.fixed_rows::<3>(0).into_owned());
+                let fx = plant.derivative_blended_at(x, d, &angles);
+                assert_eq!(fx, plant.derivative_blended(x, d));
+                let got = plant.acceleration_jacobian(x, d, &fx, &angles).unwrap();
                 let numeric = by_differences(plant, x, d);
                 for c in 0..6 {
                     // Forward differences for ∂q̈/∂q: first order in their 1e-7 step.
@@ -158,7 +171,12 @@ mod tests {
                     );
                 }
                 // The position columns are the forward differences of the whole model, exactly.
-                let f = |y: &SVector<f64, 6>| plant.derivative_blended(y, d);
+                // The forward differences of the model as the RK4 stages evaluate it, the moved
+                // angles' trig from x's.
+                let f = |y: &SVector<f64, 6>| {
+                    let moved = angles.moved_to(y.fixed_rows::<3>(0).into_owned());
+                    plant.derivative_blended_at(y, d, &moved)
+                };
                 for k in 0..3 {
                     let mut y = *x;
                     y[k] += 1e-7 * x[k].abs().max(1.0);
@@ -186,11 +204,16 @@ mod tests {
     fn there_is_none_without_drives_or_with_a_stick_slip_joint() {
         let x = SVector::<f64, 6>::zeros();
         let d = [(Vector3::zeros(), 1.0)];
+        let angles = JointAngles::new(Vector3::zeros());
         let bare = Plant::rigid(SpatialLeg::new(LegParams::si()));
-        assert!(bare.acceleration_jacobian(&x, &d, &x).is_none());
+        assert!(bare.acceleration_jacobian(&x, &d, &x, &angles).is_none());
         let mut actuators = [JointActuator::default(); 3];
         actuators[1].friction.model = crate::FrictionModel::Stiction;
         let sticking = Plant::with_actuators(SpatialLeg::new(LegParams::si()), actuators);
-        assert!(sticking.acceleration_jacobian(&x, &d, &x).is_none());
+        assert!(
+            sticking
+                .acceleration_jacobian(&x, &d, &x, &angles)
+                .is_none()
+        );
     }
 }

@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, Point3, Rotation3, Vector3};
 
-use crate::{DynamicsTerms, LegModel, LegParams};
+use crate::{DynamicsTerms, JointAngles, LegModel, LegParams};
 
 /// The spatial model of one leg, in the convention of `docs/reference/minibot_leg_spatial.urdf`.
 ///
@@ -38,9 +38,12 @@ struct Trig {
 
 impl Trig {
     fn new(q: &Vector3<f64>) -> Self {
-        let (s1, c1) = q[0].sin_cos();
-        let (s2, c2) = q[1].sin_cos();
-        let (s3, c3) = q[2].sin_cos();
+        Self::of(&JointAngles::new(*q))
+    }
+
+    fn of(angles: &JointAngles) -> Self {
+        let [s1, s2, s3] = angles.sin.into();
+        let [c1, c2, c3] = angles.cos.into();
         Self {
             s1,
             c1,
@@ -190,7 +193,14 @@ impl LegModel for SpatialLeg {
     }
 
     fn mass_matrix_with_partials(&self, q_rad: &Vector3<f64>) -> (Matrix3<f64>, [Matrix3<f64>; 2]) {
-        let (m, partials) = self.mass_terms(&Trig::new(q_rad));
+        self.mass_matrix_with_partials_at(&JointAngles::new(*q_rad))
+    }
+
+    fn mass_matrix_with_partials_at(
+        &self,
+        angles: &JointAngles,
+    ) -> (Matrix3<f64>, [Matrix3<f64>; 2]) {
+        let (m, partials) = self.mass_terms(&Trig::of(angles));
         (m, partials.matrices())
     }
 
@@ -249,7 +259,11 @@ impl LegModel for SpatialLeg {
     }
 
     fn dynamics_terms(&self, q_rad: &Vector3<f64>, qd_rad_s: &Vector3<f64>) -> DynamicsTerms {
-        let t = Trig::new(q_rad);
+        self.dynamics_terms_at(&JointAngles::new(*q_rad), qd_rad_s)
+    }
+
+    fn dynamics_terms_at(&self, angles: &JointAngles, qd_rad_s: &Vector3<f64>) -> DynamicsTerms {
+        let t = Trig::of(angles);
         let (mass_matrix, partials) = self.mass_terms(&t);
         DynamicsTerms {
             mass_matrix,
