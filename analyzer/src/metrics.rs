@@ -1,7 +1,7 @@
 //! How far the prediction is from the measurement: per joint (rad) and per link end (m); and for
 //! an open-loop prediction, how long it stays useful.
 
-use dynamics::{LegModel, Vector3};
+use dynamics::{JointAngles, LegModel, Vector3};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -101,7 +101,14 @@ pub fn compute<M: LegModel + Sync>(
             for k in start..(start + part_ticks).min(n) {
                 let qm = Vector3::from_fn(|j, _| measured[j][k]);
                 let qp = Vector3::from_fn(|j, _| predicted[j][k]);
-                let (om, op) = (model.link_ends(&qm), model.link_ends(&qp));
+                // The prediction is near the measurement: its trig is moved from the
+                // measurement's (`JointAngles::moved_to`, within an ulp of libm's; a prediction
+                // more than 1/16 rad off gets libm's).
+                let measured_angles = JointAngles::new(qm);
+                let (om, op) = (
+                    model.link_ends_at(&measured_angles),
+                    model.link_ends_at(&measured_angles.moved_to(qp)),
+                );
                 for (i, d) in distances.iter_mut().enumerate() {
                     d.push((op[i + 1] - om[i + 1]).norm());
                 }

@@ -62,6 +62,12 @@ pub trait LegModel {
     /// O1 (the first joint), O2, O3 and O4 (the foot) in the leg's base frame, m.
     fn link_ends(&self, q_rad: &Vector3<f64>) -> [Point3<f64>; 4];
 
+    /// [`LegModel::link_ends`] at `angles.q_rad`, the sines and cosines taken from `angles`
+    /// (those of [`JointAngles::new`] give the same points to the bit).
+    fn link_ends_at(&self, angles: &JointAngles) -> [Point3<f64>; 4] {
+        self.link_ends(&angles.q_rad)
+    }
+
     /// The centre of mass of each link in the leg's base frame, m.
     fn centres_of_mass(&self, q_rad: &Vector3<f64>) -> [Point3<f64>; 3] {
         let o = self.link_ends(q_rad);

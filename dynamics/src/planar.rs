@@ -204,7 +204,11 @@ impl LegModel for PlanarLeg {
     }
 
     fn link_ends(&self, q_rad: &Vector3<f64>) -> [Point3<f64>; 4] {
-        let t = Trig::new(q_rad);
+        self.link_ends_at(&JointAngles::new(*q_rad))
+    }
+
+    fn link_ends_at(&self, angles: &JointAngles) -> [Point3<f64>; 4] {
+        let t = Trig::of(angles);
         let lengths = self.params.lengths_m();
         let mut ends = [Point3::origin(); 4];
         for i in 0..3 {

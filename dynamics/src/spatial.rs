@@ -221,7 +221,11 @@ impl LegModel for SpatialLeg {
     }
 
     fn link_ends(&self, q_rad: &Vector3<f64>) -> [Point3<f64>; 4] {
-        let t = Trig::new(q_rad);
+        self.link_ends_at(&JointAngles::new(*q_rad))
+    }
+
+    fn link_ends_at(&self, angles: &JointAngles) -> [Point3<f64>; 4] {
+        let t = Trig::of(angles);
         let p = &self.params;
         let in_abduction_frame = [
             Vector3::zeros(),
