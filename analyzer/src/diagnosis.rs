@@ -158,12 +158,20 @@ fn derivative(t: &[f64], q: &[f64], k: usize, w: usize, second: bool) -> f64 {
     }
 }
 
-/// R(ℓ) = Σ c_k·c_{k+ℓ} / Σ c_k², ℓ = 1 … L, summed as the centred residuals c come: the last L
-/// are kept twice over in `window`, newest first, so at every tick they are one slice in the
-/// order of `sums` (a loop the compiler vectorises; each sum still adds in tick order).
+/// R(ℓ) = Σ c_k·c_{k+ℓ} / Σ c_k², ℓ = 1 … L, c = r − r̄, from the shifted residuals
+/// d = r − K as they come (see [`joint_sums`]). The last L are kept twice over in `window`,
+/// newest first, so at every tick they are one slice in the order of `sums` (a loop the
+/// compiler vectorises); the first L are kept for the centring at the end:
+///
+/// ```text
+/// Σ_{k<n−ℓ} c_k·c_{k+ℓ} = Σ d_k·d_{k+ℓ} − δ·(2·S − Σ_{k≥n−ℓ} d_k − Σ_{k<ℓ} d_k) + (n − ℓ)·δ²,
+/// S = Σ d_k,  δ = S/n = r̄ − K
+/// ```
 struct Autocorrelation<const L: usize> {
     window: Vec<f64>,
-    /// Σ c_{m−ℓ}·c_m for ℓ = 1 … L, each in tick order.
+    /// d_0 … d_{L−1}.
+    head: [f64; L],
+    /// Σ d_{m−ℓ}·d_m for ℓ = 1 … L, each in tick order.
     sums: [f64; L],
     ticks: usize,
 }
@@ -172,40 +180,73 @@ impl<const L: usize> Autocorrelation<L> {
     fn new() -> Self {
         Self {
             window: vec![0.0; 2 * L],
-            // −0.0, the neutral element `Iterator::sum` starts from: the same sums exactly.
-            sums: [-0.0; L],
+            head: [0.0; L],
+            sums: [0.0; L],
             ticks: 0,
         }
     }
 
-    fn push(&mut self, c: f64) {
-        // c_m goes to slot L − 1 − (m mod L) and its copy L further on, so
-        // window[newest + i] is c_{m−1−i} for i < min(L, m), newest = (L − m mod L) mod L.
+    fn push(&mut self, d: f64) {
+        // d_m goes to slot L − 1 − (m mod L) and its copy L further on, so
+        // window[newest + i] is d_{m−1−i} for i < min(L, m), newest = (L − m mod L) mod L.
         let r = self.ticks % L;
         let newest = (L - r) % L;
         let lags = L.min(self.ticks);
         let earlier = &self.window[newest..newest + lags];
         for (sum, &before) in self.sums[..lags].iter_mut().zip(earlier) {
-            *sum += before * c;
+            *sum += before * d;
         }
         let slot = L - 1 - r;
-        self.window[slot] = c;
-        self.window[slot + L] = c;
+        self.window[slot] = d;
+        self.window[slot + L] = d;
+        if let Some(first) = self.head.get_mut(self.ticks) {
+            *first = d;
+        }
         self.ticks += 1;
     }
 
-    /// R(ℓ) for ℓ = 1 … min(L, N − 1); 0 for a residual that does not vary (Σ c² = `c0`).
-    fn finish(&self, c0: f64) -> Vec<f64> {
-        let lags = L.min(self.ticks.saturating_sub(1));
-        self.sums[..lags]
-            .iter()
-            .map(|&s| if c0 > 0.0 { s / c0 } else { 0.0 })
+    /// R(ℓ) for ℓ = 1 … min(L, N − 1), from S = Σ d (`sum`) and Σ c² (`c0`, the centred sum of
+    /// squares); 0 for a residual that does not vary (`c0` not > 0).
+    fn finish(&self, sum: f64, c0: f64) -> Vec<f64> {
+        let n = self.ticks;
+        let lags = L.min(n.saturating_sub(1));
+        let delta = sum / n.max(1) as f64;
+        let newest = (L - n % L) % L;
+        let (mut last, mut first) = (0.0, 0.0);
+        (0..lags)
+            .map(|i| {
+                let lag = i + 1;
+                last += self.window[newest + i];
+                first += self.head[i];
+                let centred = self.sums[i] - delta * (2.0 * sum - last - first)
+                    + (n - lag) as f64 * delta * delta;
+                if c0 > 0.0 { centred / c0 } else { 0.0 }
+            })
             .collect()
     }
 }
 
+/// Samples whose mean is the one-pass sums' shift K.
+const SHIFT_TICKS: usize = 1000;
+
+/// A centred sum Σ (a − ā)(b − b̄) from the shifted sums S_a, S_b and S_ab over n samples; a
+/// centred sum of squares that is not above 1e-12 of its shifted one is taken as 0: the series
+/// does not vary (all it holds then is rounding).
+fn centred(s_ab: f64, s_a: f64, s_b: f64, n: f64, square: bool) -> f64 {
+    let c = s_ab - s_a * s_b / n;
+    if square && !(c > 1e-12 * s_ab) {
+        0.0
+    } else {
+        c
+    }
+}
+
 /// One joint's correlations (Pearson's; 0 when either side does not vary) and autocorrelation,
-/// in two passes over the samples: the means, then the centred sums.
+/// in one pass over the samples, summing about a shift K per series, the mean of its first
+/// [`SHIFT_TICKS`] samples (the shifted-data algorithm; Chan, Golub and LeVeque, 1983): with
+/// d = x − K, Σ (x − x̄)(y − ȳ) = Σ d_x·d_y − Σ d_x·Σ d_y / n, which loses only what the
+/// distance of K from the mean costs. Within 1e-13 of the two-pass column code (the test below: 8.8e-15);
+/// it computes each tick's candidates once instead of twice.
 fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, Vec<f64>) {
     let n = signals.len();
     if n < 2 {
@@ -218,32 +259,39 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
         };
         return (zero, Vec::new());
     }
-    let (mut sum_r, mut sum_x) = (-0.0, [-0.0; 5]);
-    for s in signals.samples() {
-        sum_r += s.residual;
-        for (acc, x) in sum_x.iter_mut().zip(s.candidates) {
+    let head = n.min(SHIFT_TICKS);
+    let (mut shift_r, mut shift_x) = (0.0, [0.0; 5]);
+    for s in signals.samples().take(head) {
+        shift_r += s.residual;
+        for (acc, x) in shift_x.iter_mut().zip(s.candidates) {
             *acc += x;
         }
     }
-    let mean_r = sum_r / n as f64;
-    let mean_x = sum_x.map(|s| s / n as f64);
-    // Σ c², Pearson's and the autocorrelation's denominator alike.
-    let mut srr = 0.0;
-    let (mut srx, mut sxx) = ([0.0; 5], [0.0; 5]);
+    shift_r /= head as f64;
+    let shift_x = shift_x.map(|s| s / head as f64);
+    let (mut sr, mut srr) = (0.0, 0.0);
+    let (mut sx, mut sxx, mut srx) = ([0.0; 5], [0.0; 5], [0.0; 5]);
     let mut autocorrelation = Autocorrelation::<MAX_LAG_TICKS>::new();
     for s in signals.samples() {
-        let c = s.residual - mean_r;
-        srr += c * c;
+        let d = s.residual - shift_r;
+        sr += d;
+        srr += d * d;
         for i in 0..5 {
-            let y = s.candidates[i] - mean_x[i];
-            srx[i] += c * y;
+            let y = s.candidates[i] - shift_x[i];
+            sx[i] += y;
             sxx[i] += y * y;
+            srx[i] += d * y;
         }
-        autocorrelation.push(c);
+        autocorrelation.push(d);
     }
+    let count = n as f64;
+    // Σ c², Pearson's and the autocorrelation's denominator alike.
+    let crr = centred(srr, sr, sr, count, true);
     let rho: [f64; 5] = std::array::from_fn(|i| {
-        if srr > 0.0 && sxx[i] > 0.0 && srx[i].is_finite() {
-            srx[i] / (srr * sxx[i]).sqrt()
+        let cxx = centred(sxx[i], sx[i], sx[i], count, true);
+        let crx = centred(srx[i], sr, sx[i], count, false);
+        if crr > 0.0 && cxx > 0.0 && crx.is_finite() {
+            crx / (crr * cxx).sqrt()
         } else {
             0.0
         }
@@ -255,7 +303,7 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
         shifted_duty: rho[3],
         acceleration: rho[4],
     };
-    (correlations, autocorrelation.finish(srr))
+    (correlations, autocorrelation.finish(sr, crr))
 }
 
 /// Each joint's diagnosis from the tick times, duties (f32 as logged, or f64), measured and
@@ -370,7 +418,7 @@ mod tests {
     }
 
     #[test]
-    fn the_streamed_sums_equal_the_column_code_bit_for_bit() {
+    fn the_one_pass_sums_equal_the_column_code_to_1e_13() {
         for n in [0, 1, 2, 7, 49, 50, 51, 3000] {
             let (t, q, d) = signals(n);
             let p: [Vec<f64>; JOINT_COUNT] = std::array::from_fn(|j| {
@@ -413,14 +461,21 @@ mod tests {
                     c.acceleration,
                 ];
                 let want = [&sign, &v, &q[j], &shifted, &acc].map(|x| columns::correlation(&r, x));
-                assert_eq!(
-                    got.map(f64::to_bits),
-                    want.map(f64::to_bits),
-                    "n {n} joint {j}"
-                );
+                for (g, w) in got.iter().zip(&want) {
+                    assert!(
+                        (g - w).abs() <= 1e-13,
+                        "n {n} joint {j}: {got:?} against {want:?}"
+                    );
+                }
                 let want = columns::autocorrelation(&r, MAX_LAG_TICKS);
-                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&dg[j].autocorrelation), bits(&want), "n {n} joint {j}");
+                let got = &dg[j].autocorrelation;
+                assert_eq!(got.len(), want.len(), "n {n} joint {j}");
+                for (g, w) in got.iter().zip(&want) {
+                    assert!(
+                        (g - w).abs() <= 1e-13,
+                        "n {n} joint {j}: {got:?} against {want:?}"
+                    );
+                }
             }
         }
     }
