@@ -245,8 +245,8 @@ fn centred(s_ab: f64, s_a: f64, s_b: f64, n: f64, square: bool) -> f64 {
 /// in one pass over the samples, summing about a shift K per series, the mean of its first
 /// [`SHIFT_TICKS`] samples (the shifted-data algorithm; Chan, Golub and LeVeque, 1983): with
 /// d = x − K, Σ (x − x̄)(y − ȳ) = Σ d_x·d_y − Σ d_x·Σ d_y / n, which loses only what the
-/// distance of K from the mean costs. Within 1e-13 of the two-pass column code (the test below: 8.8e-15);
-/// it computes each tick's candidates once instead of twice.
+/// distance of K from the mean costs. Within 1e-13 of the two-pass column code (the test below;
+/// 8.8e-15 at most there); it computes each tick's candidates once instead of twice.
 fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, Vec<f64>) {
     let n = signals.len();
     if n < 2 {

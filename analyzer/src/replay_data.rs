@@ -62,8 +62,8 @@ impl ReplayData {
     /// As [`ReplayData::from_recording`], taking the tick columns out of `rec`: each is dropped
     /// once converted, so the ticks and the replay data are never held whole side by side (an
     /// hour at 1 kHz: ~270 MB less at the peak). The joints are converted side by side (two
-    /// cores: 0.12 → 0.08 s on the hour, the same peak). Returns the log times beside it; `rec.ticks` is left
-    /// empty.
+    /// cores: 0.12 → 0.08 s on the hour, the same peak). Returns the log times beside it;
+    /// `rec.ticks` is left empty.
     pub fn take_from(rec: &mut Recording) -> Result<(ReplayData, Vec<i64>)> {
         let (recorder, calibration) = records(rec)?;
         let mut ticks = std::mem::take(&mut rec.ticks);
