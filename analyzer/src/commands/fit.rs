@@ -74,6 +74,12 @@ pub struct FitArgs {
     #[arg(long, value_name = "FRACTION", default_value_t = LadderOptions::default().tolerance)]
     pub level_tolerance: f64,
 
+    /// With `--friction auto`: fit the levels after the first from the first level's solution
+    /// only (about half the time). By default each is also fitted from the starting parameters
+    /// (the file's, with --params over them), and the start that fits better is kept.
+    #[arg(long)]
+    pub single_start: bool,
+
     /// Keep the actuation delay `delay_s` at its starting value (the file's or --params')
     /// instead of estimating it with the other parameters (docs/sysid.md).
     #[arg(long)]
@@ -260,6 +266,7 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
         },
         validation_horizon_secs: args.validation_horizon,
         tolerance: args.level_tolerance,
+        single_start: args.single_start,
     };
     options.fit.solver.identifiable_rel_std = args.max_rel_std;
     options.fit.solver.max_iterations = args.max_iterations;

@@ -8,7 +8,13 @@
 //! ```
 //!
 //! The levels after the first start from its solution (the drive parameters are the same
-//! quantities at every level; only the friction grows), so they converge in a few iterations.
+//! quantities at every level; only the friction grows), so they converge in a few iterations,
+//! and, unless `single_start`, also from the given parameters; the start that fits the
+//! estimation data better (the lower fitted RMS) is kept. The breakaway levels' objective is
+//! rough (a breakaway tick moves with a parameter) and the first level's drive parameters are
+//! biased by the friction it lacks: on the sim leg with stiction (test_fit) the first level's
+//! start stopped at a fitted RMS of 6.93e-4 rad, validating at 5.2e-3, where the given
+//! parameters' start reached 5.68e-4, validating at 9.7e-4 (docs/sysid.md).
 
 use dynamics::FrictionModel;
 use minibot_log::ModelParams;
@@ -29,6 +35,9 @@ pub struct LadderOptions {
     pub validation_horizon_secs: f64,
     /// A level within this fraction of the best validation RMSE is as good. Default 0.05.
     pub tolerance: f64,
+    /// Fit the levels after the first from the first's solution only (about half the time of
+    /// a ladder); default false: from the given parameters as well (module doc).
+    pub single_start: bool,
 }
 
 impl Default for LadderOptions {
@@ -38,6 +47,25 @@ impl Default for LadderOptions {
             levels: FrictionModel::ALL.to_vec(),
             validation_horizon_secs: 0.5,
             tolerance: 0.05,
+            single_start: false,
+        }
+    }
+}
+
+/// Where a level's fit started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LevelStart {
+    /// The parameters the ladder was given (the file's, with `--params` over them).
+    Given,
+    /// The first level's solution.
+    FirstLevel,
+}
+
+impl LevelStart {
+    pub fn name(self) -> &'static str {
+        match self {
+            LevelStart::Given => "given",
+            LevelStart::FirstLevel => "first_level",
         }
     }
 }
@@ -48,6 +76,10 @@ pub struct Level {
     pub level: FrictionModel,
     pub solution: Solution,
     pub validation: Validation,
+    /// The start the solution came from.
+    pub start: LevelStart,
+    /// The fitted RMS (rad) from the other start, when both were tried.
+    pub other_start_rms_rad: Option<f64>,
 }
 
 /// Every level tried, and the one chosen.
@@ -98,8 +130,6 @@ pub fn run(
     let mut levels: Vec<Level> = Vec::new();
     let count = options.levels.len();
     for (index, &level) in options.levels.iter().enumerate() {
-        // The first level starts from `start`; the others from the first's solution.
-        let from = levels.first().map_or(*start, |l| l.solution.params);
         log::info!("fitting friction level {level}");
         progress(Progress::Fitting {
             level,
@@ -107,7 +137,36 @@ pub fn run(
             count,
         });
         let began = std::time::Instant::now();
-        let solution = fit_level(estimation, &from, level, &options.fit);
+        // The first level starts from `start`; the others from the first's solution and,
+        // unless asked not to, from `start` too (the module doc).
+        let (solution, from, other_start_rms_rad) = match levels.first() {
+            None => (
+                fit_level(estimation, start, level, &options.fit),
+                LevelStart::Given,
+                None,
+            ),
+            Some(first) => {
+                let chained = fit_level(estimation, &first.solution.params, level, &options.fit);
+                if options.single_start {
+                    (chained, LevelStart::FirstLevel, None)
+                } else {
+                    let given = fit_level(estimation, start, level, &options.fit);
+                    log::info!(
+                        "{level}: fitted RMS {:.4e} rad from the first level's solution, \
+                         {:.4e} rad from the given parameters",
+                        chained.rms_fitted_rad,
+                        given.rms_fitted_rad
+                    );
+                    if fits_better(given.rms_fitted_rad, chained.rms_fitted_rad) {
+                        let other = chained.rms_fitted_rad;
+                        (given, LevelStart::Given, Some(other))
+                    } else {
+                        let other = given.rms_fitted_rad;
+                        (chained, LevelStart::FirstLevel, Some(other))
+                    }
+                }
+            }
+        };
         let scored = validation::validate(
             validation,
             &solution.params,
@@ -122,6 +181,8 @@ pub fn run(
             level,
             solution,
             validation: scored,
+            start: from,
+            other_start_rms_rad,
         });
         progress(Progress::Fitted {
             level: levels.last().expect("just pushed"),
@@ -140,6 +201,12 @@ pub fn run(
         chosen,
         tolerance: options.tolerance,
     }
+}
+
+/// Whether a fitted RMS `a` is better than `b`: lower, or finite where `b` is not (a fit whose
+/// prediction failed). Ties keep `b`.
+fn fits_better(a: f64, b: f64) -> bool {
+    a < b || (a.is_finite() && !b.is_finite())
 }
 
 /// The first (simplest) index whose score is within `tolerance` of the best; a level whose
@@ -228,5 +295,48 @@ mod tests {
                 format!("fitted stribeck {}", its[1]),
             ]
         );
+    }
+
+    #[test]
+    fn a_level_after_the_first_keeps_the_start_that_fits_better() {
+        assert!(fits_better(1.0, 2.0));
+        assert!(!fits_better(2.0, 1.0));
+        assert!(
+            !fits_better(1.0, 1.0),
+            "a tie keeps the first level's start"
+        );
+        assert!(fits_better(1.0, f64::NAN));
+        assert!(!fits_better(f64::NAN, 1.0));
+
+        use dynamics::{JointActuator, LegParams};
+        let data = short_recording();
+        let start = ModelParams {
+            leg: LegParams::si(),
+            actuators: [JointActuator::default(); minibot_log::JOINT_COUNT],
+            delay_s: 0.0,
+        };
+        let mut options = LadderOptions {
+            levels: vec![FrictionModel::CoulombViscous, FrictionModel::Stribeck],
+            ..LadderOptions::default()
+        };
+        options.fit.solver.max_iterations = 2;
+        let both = run(&data, &data, &start, &options, &mut |_| {});
+        assert_eq!(both.levels[0].start, LevelStart::Given);
+        assert_eq!(both.levels[0].other_start_rms_rad, None);
+        let second = &both.levels[1];
+        let other = second.other_start_rms_rad.expect("both starts tried");
+        assert!(second.solution.rms_fitted_rad <= other, "{second:?}");
+        // The kept fit is the one the start it names gives on its own.
+        let from = match second.start {
+            LevelStart::Given => start,
+            LevelStart::FirstLevel => both.levels[0].solution.params,
+        };
+        let alone = fit_level(&data, &from, FrictionModel::Stribeck, &options.fit);
+        assert_eq!(alone.rms_fitted_rad, second.solution.rms_fitted_rad);
+
+        options.single_start = true;
+        let single = run(&data, &data, &start, &options, &mut |_| {});
+        assert_eq!(single.levels[1].start, LevelStart::FirstLevel);
+        assert_eq!(single.levels[1].other_start_rms_rad, None);
     }
 }

@@ -5,7 +5,7 @@ use std::io::Write;
 use anyhow::Result;
 use serde_json::json;
 
-use super::ladder::Ladder;
+use super::ladder::{Ladder, LevelStart};
 
 /// The table of levels, the chosen one marked.
 pub fn print(out: &mut impl Write, ladder: &Ladder, validation_source: &str) -> Result<()> {
@@ -45,6 +45,20 @@ pub fn print(out: &mut impl Write, ladder: &Ladder, validation_source: &str) -> 
         }
         writeln!(out)?;
     }
+    for l in &ladder.levels {
+        if let Some(other) = l.other_start_rms_rad {
+            let (kept, not) = match l.start {
+                LevelStart::Given => ("the starting parameters", "the first level's solution"),
+                LevelStart::FirstLevel => ("the first level's solution", "the starting parameters"),
+            };
+            writeln!(
+                out,
+                "{}: kept the fit from {kept} ({:.3e} rad), not from {not} ({other:.3e} rad)",
+                l.level.name(),
+                l.solution.rms_fitted_rad
+            )?;
+        }
+    }
     writeln!(
         out,
         "chosen: {}, the simplest level within {:.0} % of the best validation RMSE ({:.3e} rad)",
@@ -63,6 +77,8 @@ pub fn to_json(ladder: &Ladder, validation_source: &str) -> serde_json::Value {
             json!({
                 "level": l.level.name(),
                 "fitted_rms_rad": l.solution.rms_fitted_rad,
+                "start": l.start.name(),
+                "other_start_fitted_rms_rad": l.other_start_rms_rad,
                 "iterations": l.solution.iterations,
                 "validation": l.validation.scores,
             })
