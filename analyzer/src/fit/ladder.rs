@@ -250,10 +250,9 @@ mod tests {
         }
     }
 
-    #[test]
-    fn progress_is_told_before_and_after_each_level_in_order() {
+    /// The nominal leg as the start, and a two-level ladder of at most `iterations` each.
+    fn nominal_two_levels(iterations: usize) -> (ModelParams, LadderOptions) {
         use dynamics::{JointActuator, LegParams};
-        let data = short_recording();
         let start = ModelParams {
             leg: LegParams::si(),
             actuators: [JointActuator::default(); minibot_log::JOINT_COUNT],
@@ -263,7 +262,14 @@ mod tests {
             levels: vec![FrictionModel::CoulombViscous, FrictionModel::Stribeck],
             ..LadderOptions::default()
         };
-        options.fit.solver.max_iterations = 1;
+        options.fit.solver.max_iterations = iterations;
+        (start, options)
+    }
+
+    #[test]
+    fn progress_is_told_before_and_after_each_level_in_order() {
+        let data = short_recording();
+        let (start, options) = nominal_two_levels(1);
         let mut told = Vec::new();
         let ladder = run(&data, &data, &start, &options, &mut |p| {
             told.push(match p {
@@ -308,18 +314,8 @@ mod tests {
         assert!(fits_better(1.0, f64::NAN));
         assert!(!fits_better(f64::NAN, 1.0));
 
-        use dynamics::{JointActuator, LegParams};
         let data = short_recording();
-        let start = ModelParams {
-            leg: LegParams::si(),
-            actuators: [JointActuator::default(); minibot_log::JOINT_COUNT],
-            delay_s: 0.0,
-        };
-        let mut options = LadderOptions {
-            levels: vec![FrictionModel::CoulombViscous, FrictionModel::Stribeck],
-            ..LadderOptions::default()
-        };
-        options.fit.solver.max_iterations = 2;
+        let (start, mut options) = nominal_two_levels(2);
         let both = run(&data, &data, &start, &options, &mut |_| {});
         assert_eq!(both.levels[0].start, LevelStart::Given);
         assert_eq!(both.levels[0].other_start_rms_rad, None);
