@@ -27,7 +27,7 @@ echo "== cargo test --workspace"
 cargo test --workspace --locked
 echo "== tests/plant: the MuJoCo plant's own validation (uses target/debug/recorder)"
 python3 tests/plant/test_plant.py
-echo "== tests/plant: analyzer fit against MuJoCo plant draws (issue 13's criteria; 10-20 CPU-minutes)"
+echo "== tests/plant: analyzer fit against MuJoCo plant draws (issue 13's criteria; 25-45 CPU-minutes)"
 python3 tests/plant/test_fit.py
 echo "== recorder for the Pi (cross-build, tests under qemu-user)"
 scripts/cross-pi.sh

@@ -16,7 +16,8 @@ recorder's own sim leg (the tool on its own plant). Checked:
   within 0.2 ms of none.
 
 Needs the recorder and analyzer binaries ($RECORDER / $ANALYZER, else $CARGO_TARGET_DIR/debug/…);
-skipped, and said so, without the analyzer. Each fit takes 1–3 CPU-minutes.
+skipped, and said so, without the analyzer. Each fit takes 3–9 CPU-minutes (the ladder fits its
+breakaway levels from two starts).
 """
 
 import json

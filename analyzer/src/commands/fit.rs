@@ -75,7 +75,7 @@ pub struct FitArgs {
     pub level_tolerance: f64,
 
     /// With `--friction auto`: fit the levels after the first from the first level's solution
-    /// only (about half the time). By default each is also fitted from the starting parameters
+    /// only (less than half the time). By default each is also fitted from the starting parameters
     /// (the file's, with --params over them), and the start that fits better is kept.
     #[arg(long)]
     pub single_start: bool,

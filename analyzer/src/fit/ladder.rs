@@ -35,8 +35,8 @@ pub struct LadderOptions {
     pub validation_horizon_secs: f64,
     /// A level within this fraction of the best validation RMSE is as good. Default 0.05.
     pub tolerance: f64,
-    /// Fit the levels after the first from the first's solution only (about half the time of
-    /// a ladder); default false: from the given parameters as well (module doc).
+    /// Fit the levels after the first from the first's solution only (less than half the time
+    /// of a ladder); default false: from the given parameters as well (module doc).
     pub single_start: bool,
 }
 
