@@ -229,16 +229,16 @@ impl<const L: usize> Autocorrelation<L> {
 /// Samples whose mean is the one-pass sums' shift K.
 const SHIFT_TICKS: usize = 1000;
 
-/// A centred sum Σ (a − ā)(b − b̄) from the shifted sums S_a, S_b and S_ab over n samples; a
-/// centred sum of squares that is not above 1e-12 of its shifted one is taken as 0: the series
-/// does not vary (all it holds then is rounding).
-fn centred(s_ab: f64, s_a: f64, s_b: f64, n: f64, square: bool) -> f64 {
-    let c = s_ab - s_a * s_b / n;
-    if square && !(c > 1e-12 * s_ab) {
-        0.0
-    } else {
-        c
-    }
+/// A centred sum Σ (a − ā)(b − b̄) from the shifted sums S_a, S_b and S_ab over n samples.
+fn centred(s_ab: f64, s_a: f64, s_b: f64, n: f64) -> f64 {
+    s_ab - s_a * s_b / n
+}
+
+/// A centred sum of squares Σ (a − ā)² from S_a and S_aa, taken as 0 when it is not above 1e-12
+/// of the shifted one: the series does not vary (all it holds then is rounding).
+fn centred_square(s_aa: f64, s_a: f64, n: f64) -> f64 {
+    let c = centred(s_aa, s_a, s_a, n);
+    if c > 1e-12 * s_aa { c } else { 0.0 }
 }
 
 /// One joint's correlations (Pearson's; 0 when either side does not vary) and autocorrelation,
@@ -286,10 +286,10 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
     }
     let count = n as f64;
     // Σ c², Pearson's and the autocorrelation's denominator alike.
-    let crr = centred(srr, sr, sr, count, true);
+    let crr = centred_square(srr, sr, count);
     let rho: [f64; 5] = std::array::from_fn(|i| {
-        let cxx = centred(sxx[i], sx[i], sx[i], count, true);
-        let crx = centred(srx[i], sr, sx[i], count, false);
+        let cxx = centred_square(sxx[i], sx[i], count);
+        let crx = centred(srx[i], sr, sx[i], count);
         if crr > 0.0 && cxx > 0.0 && crx.is_finite() {
             crx / (crr * cxx).sqrt()
         } else {
