@@ -297,23 +297,31 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
         }
     };
     let display = ProgressDisplay::on_a_terminal();
-    let mut ladder = ladder::run(&estimation, &validation, &start, &options, &mut |p| {
+    let ladder = ladder::run(&estimation, &validation, &start, &options, &mut |p| {
         display.show(p)
     });
-    if args.validate.is_none() {
-        // The level is chosen; its parameters from all of the recording.
+    // Without --validate the levels saw the first part only: the chosen one is fitted again to
+    // all of the recording, and that is what is written. The ladder keeps its levels' fits to
+    // the first part, which its table compares. (The refit once replaced the chosen level's,
+    // and its RMS over the whole recording, beside the other start's over the first part,
+    // made the kept start look the worse one.)
+    let refit = args.validate.is_none().then(|| {
         let chosen = ladder.chosen().level;
         log::info!("fitting {chosen} to the whole recording");
         display.message(format!(
             "fitting {chosen} (chosen) to the whole recording, {:.1} s",
             data.duration_secs()
         ));
-        let from = ladder.chosen().solution.params;
-        ladder.levels[ladder.chosen].solution = fit_level(&data, &from, chosen, &options.fit);
-    }
+        fit_level(
+            &data,
+            &ladder.chosen().solution.params,
+            chosen,
+            &options.fit,
+        )
+    });
     display.done();
     let validation_source = describe_validation(args, &data, split_secs);
-    let solution = &ladder.chosen().solution;
+    let solution = refit.as_ref().unwrap_or(&ladder.chosen().solution);
 
     let header = vec![
         format!(
@@ -342,7 +350,7 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     if args.json {
         let mut value = summary::to_json(solution, truth.as_ref());
-        value["ladder"] = ladder_report::to_json(&ladder, &validation_source);
+        value["ladder"] = ladder_report::to_json(&ladder, refit.as_ref(), &validation_source);
         value["file"] = args.input.display().to_string().into();
         value["out"] = args.out.display().to_string().into();
         value["data_loss"] = if losses.is_empty() {
@@ -353,7 +361,7 @@ pub fn run(args: &FitArgs, out: &mut impl Write) -> Result<Outcome> {
         serde_json::to_writer_pretty(&mut *out, &value)?;
         writeln!(out)?;
     } else {
-        ladder_report::print(out, &ladder, &validation_source)?;
+        ladder_report::print(out, &ladder, refit.as_ref(), &validation_source)?;
         writeln!(out)?;
         summary::print_table(out, solution, truth.as_ref())?;
         writeln!(out, "wrote {}", args.out.display())?;

@@ -335,4 +335,47 @@ mod tests {
         assert_eq!(single.levels[1].start, LevelStart::FirstLevel);
         assert_eq!(single.levels[1].other_start_rms_rad, None);
     }
+
+    /// Regression: the whole recording's refit of the chosen level (`analyzer fit` without
+    /// `--validate`) once replaced the level's own fit, so the report set its RMS over the whole
+    /// recording beside the other start's over the first part, and the kept start could look
+    /// the worse one (MuJoCo draw 12: 5.335e-4 kept against 5.328e-4).
+    #[test]
+    fn the_report_compares_the_starts_on_the_estimation_data_and_gives_the_refit_apart() {
+        let data = short_recording();
+        let estimation = data.slice(0..120);
+        let (start, options) = nominal_two_levels(2);
+        let ladder = run(
+            &estimation,
+            &data.slice(120..200),
+            &start,
+            &options,
+            &mut |_| {},
+        );
+        let chosen = ladder.chosen();
+        let refit = fit_level(&data, &chosen.solution.params, chosen.level, &options.fit);
+        assert_ne!(refit.rms_fitted_rad, chosen.solution.rms_fitted_rad);
+        let json = super::super::ladder_report::to_json(&ladder, Some(&refit), "the tail");
+        for (level, row) in ladder.levels.iter().zip(json["levels"].as_array().unwrap()) {
+            assert_eq!(
+                row["fitted_rms_rad"], level.solution.rms_fitted_rad,
+                "{row}"
+            );
+            if let Some(other) = row["other_start_fitted_rms_rad"].as_f64() {
+                assert!(row["fitted_rms_rad"].as_f64().unwrap() <= other, "{row}");
+            }
+        }
+        let whole = &json["refit_whole_recording"];
+        assert_eq!(whole["fitted_rms_rad"], refit.rms_fitted_rad, "{json}");
+        assert_eq!(whole["iterations"], refit.iterations, "{json}");
+        let none = super::super::ladder_report::to_json(&ladder, None, "another recording");
+        assert!(none["refit_whole_recording"].is_null(), "{none}");
+        let mut table = Vec::new();
+        super::super::ladder_report::print(&mut table, &ladder, Some(&refit), "the tail").unwrap();
+        let table = String::from_utf8(table).unwrap();
+        assert!(
+            table.contains("fitted again to the whole recording"),
+            "{table}"
+        );
+    }
 }

@@ -6,9 +6,16 @@ use anyhow::Result;
 use serde_json::json;
 
 use super::ladder::{Ladder, LevelStart};
+use super::solver::Solution;
 
-/// The table of levels, the chosen one marked.
-pub fn print(out: &mut impl Write, ladder: &Ladder, validation_source: &str) -> Result<()> {
+/// The table of levels, the chosen one marked; `refit` is the chosen level fitted again to the
+/// whole recording (when the levels saw its first part only).
+pub fn print(
+    out: &mut impl Write,
+    ladder: &Ladder,
+    refit: Option<&Solution>,
+    validation_source: &str,
+) -> Result<()> {
     let h = ladder.chosen().validation.scores.horizon_s;
     writeln!(out, "friction levels, validated on {validation_source}:")?;
     writeln!(
@@ -66,10 +73,26 @@ pub fn print(out: &mut impl Write, ladder: &Ladder, validation_source: &str) -> 
         100.0 * ladder.tolerance,
         ladder.best_rmse_rad()
     )?;
+    if let Some(refit) = refit {
+        writeln!(
+            out,
+            "{} fitted again to the whole recording: fitted RMS {:.3e} rad in {} iterations \
+             (the parameters below)",
+            ladder.chosen().level,
+            refit.rms_fitted_rad,
+            refit.iterations
+        )?;
+    }
     Ok(())
 }
 
-pub fn to_json(ladder: &Ladder, validation_source: &str) -> serde_json::Value {
+/// As [`print`], for machines: each level's fit to the estimation data, and `refit` as
+/// `refit_whole_recording` (null when there was none).
+pub fn to_json(
+    ladder: &Ladder,
+    refit: Option<&Solution>,
+    validation_source: &str,
+) -> serde_json::Value {
     let levels: Vec<serde_json::Value> = ladder
         .levels
         .iter()
@@ -89,5 +112,9 @@ pub fn to_json(ladder: &Ladder, validation_source: &str) -> serde_json::Value {
         "tolerance": ladder.tolerance,
         "chosen": ladder.chosen().level.name(),
         "levels": levels,
+        "refit_whole_recording": refit.map(|r| json!({
+            "fitted_rms_rad": r.rms_fitted_rad,
+            "iterations": r.iterations,
+        })),
     })
 }

@@ -187,6 +187,51 @@ fn thirty_seconds_of_sysid_identify_12_of_the_15_drive_parameters_within_5_perce
     assert!(identified.len() >= 12, "{} of 15: {fit}", identified.len());
 }
 
+/// Regression: without `--validate` the ladder's levels are fitted to the first 75 % and the
+/// chosen one again to all of it. That refit once replaced the level's own fit in the report,
+/// so the kept start's RMS (whole recording) stood beside the other start's (first part) and
+/// could look the worse one (MuJoCo draw 12: 5.335e-4 kept against 5.328e-4 rad).
+#[test]
+fn a_ladder_reports_each_levels_starts_on_the_part_it_fitted_and_the_refit_apart() {
+    let dir = scratch("fit_ladder_refit");
+    let file = dir.join("sysid.mcap");
+    record(
+        &file,
+        2.0,
+        &[
+            "--profile",
+            "sysid",
+            "--seed",
+            "3",
+            "--sim-friction",
+            "stiction",
+        ],
+    );
+    let (fit, code) = fit_json(&file, &dir.join("params.toml"), &["--friction", "auto"]);
+    assert_eq!(code, Some(0), "{fit}");
+    let levels = fit["ladder"]["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 3, "{fit}");
+    let mut compared = 0;
+    for level in levels {
+        if let Some(other) = level["other_start_fitted_rms_rad"].as_f64() {
+            let kept = level["fitted_rms_rad"].as_f64().unwrap();
+            assert!(
+                kept <= other,
+                "kept {kept:e} rad against {other:e}: {level}"
+            );
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 2, "both starts for stribeck and stiction: {fit}");
+    // The parameters written are the refit's, and the headline figure is its RMS.
+    let refit = &fit["ladder"]["refit_whole_recording"];
+    let refit_rms = refit["fitted_rms_rad"]
+        .as_f64()
+        .expect("a refit without --validate");
+    assert!(refit_rms.is_finite() && refit_rms > 0.0, "{refit}");
+    assert_eq!(fit["rms_fitted_rad"].as_f64(), Some(refit_rms), "{fit}");
+}
+
 #[test]
 fn a_recording_with_no_command_identifies_nothing_and_invents_no_drive() {
     let dir = scratch("fit_zero");
