@@ -136,6 +136,7 @@ pub fn analyse(
         duty,
         measured_q_rad,
         joint_names,
+        count_rad,
         ..
     } = data;
     // The sample times were for the alignment only: freed before the metrics (~86 MB an hour).
@@ -163,6 +164,8 @@ pub fn analyse(
                 [&duty[0], &duty[1], &duty[2]],
                 measured,
                 view(&horizon.q_rad),
+                &horizon.window_starts,
+                count_rad,
             )
         },
     );
@@ -264,6 +267,7 @@ mod tests {
             duty,
             measured_q_rad: measured,
             loop_rate_hz: 1.0 / TICK_SECS,
+            count_rad: [2.0 * std::f64::consts::PI / 6400.0; JOINT_COUNT],
             joint_names: ["hip_roll".into(), "hip_pitch".into(), "knee".into()],
         }
     }

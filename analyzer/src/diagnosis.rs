@@ -6,7 +6,9 @@
 //! correlation over the joint's samples,
 //!
 //! ```text
-//! stiction / Coulomb   ρ(r, sign(q̇)·[|q̇| < 0.2 rad/s])     low-speed sign
+//! stiction             ρ(r, sign(Δq̂)·[Δq = 0, |Δq̂| ≥ ½ count])  held creep: the model moves
+//!                      Δ over ±5 ticks of one prediction window    where the leg holds
+//! Coulomb              ρ(r, sign(q̇)·[|q̇| < 0.2 rad/s])     low-speed sign
 //! viscous              ρ(r, q̇)
 //! gravity/mass/offset  ρ(r, q)
 //! delay                ρ(r, d(t) − d(t − 4 ms))              the duty change a late drive misses
@@ -15,7 +17,14 @@
 //! ```
 //!
 //! q̇ and q̈ are differences of the measurement over ±5 and ±10 ticks (10 and 20 ms at 500 Hz:
-//! a count of 2 mrad differenced over one tick would be 1 rad/s of noise). The diagnosis names
+//! a count of 2 mrad differenced over one tick would be 1 rad/s of noise).
+//!
+//! Why the held creep: a joint stuck by static friction reads no new count, so its q̇ is 0 and
+//! the low-speed sign leaves it out; a model without stiction creeps on there, and its residual
+//! grows the way the model moves. On the MuJoCo leg (tests/plant) fitted with Coulomb and
+//! viscous friction alone, its best joint's ρ was 0.34–0.40 against 0.10–0.17 for the
+//! low-speed sign; with the fitted `stiction` model, or on a plant without breakaway, it was
+//! within ±0.04 (docs/sysid.md). The diagnosis names
 //! the signal with the largest |ρ| when it reaches [`DIAGNOSIS_CORRELATION`]; below that the
 //! residual follows none of them. A k-step residual integrates from each restart, so a missing
 //! torque shows in it smoothed: the correlations say which direction the model errs in, not how
@@ -27,6 +36,9 @@ use minibot_log::JOINT_COUNT;
 
 /// A candidate is named when |ρ| reaches this.
 pub const DIAGNOSIS_CORRELATION: f64 = 0.3;
+/// How far the model must move where the leg reads no new count, for the held-creep feature,
+/// counts: half a count, the quantisation's own reach.
+pub const HELD_CREEP_COUNTS: f64 = 0.5;
 /// "Low speed" for the sign feature, rad/s.
 pub const LOW_SPEED_RAD_S: f64 = 0.2;
 /// The duty shift of the delay feature, s.
@@ -40,6 +52,7 @@ const ACCELERATION_HALF_WIDTH: usize = 10;
 /// The residual's correlation with each candidate signal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Correlations {
+    pub held_creep: f64,
     pub low_speed_sign: f64,
     pub velocity: f64,
     pub position: f64,
@@ -48,8 +61,9 @@ pub struct Correlations {
 }
 
 impl Correlations {
-    fn named(&self) -> [(&'static str, f64); 5] {
+    fn named(&self) -> [(&'static str, f64); CANDIDATES] {
         [
+            ("held_creep", self.held_creep),
             ("low_speed_sign", self.low_speed_sign),
             ("velocity", self.velocity),
             ("position", self.position),
@@ -77,7 +91,8 @@ pub struct JointDiagnosis {
 
 fn sentence(strongest: Option<&str>) -> &'static str {
     match strongest {
-        Some("low_speed_sign") => "residual follows sign(q̇) at low speed: unmodelled stiction",
+        Some("held_creep") => "the model moves where the leg holds: unmodelled stiction",
+        Some("low_speed_sign") => "residual follows sign(q̇) at low speed: Coulomb friction off",
         Some("velocity") => "residual follows q̇: viscous friction or back-EMF off",
         Some("position") => "residual follows q: gravity, a mass or an offset off",
         Some("shifted_duty") => "residual follows the duty's last 4 ms: actuation delay off",
@@ -94,12 +109,19 @@ struct Signals<'a, D> {
     duty: &'a [D],
     measured: &'a [f64],
     predicted: &'a [f64],
+    /// The ticks where the prediction restarts (ascending, from 0).
+    window_starts: &'a [usize],
+    /// One encoder count, rad.
+    count_rad: f64,
 }
+
+/// The candidate signals, in [`Correlations::named`]'s order.
+const CANDIDATES: usize = 6;
 
 /// The residual and the candidates at one tick, in [`Correlations::named`]'s order.
 struct Sample {
     residual: f64,
-    candidates: [f64; 5],
+    candidates: [f64; CANDIDATES],
 }
 
 impl<D: Copy + Into<f64>> Signals<'_, D> {
@@ -112,8 +134,30 @@ impl<D: Copy + Into<f64>> Signals<'_, D> {
     fn samples(&self) -> impl Iterator<Item = Sample> + '_ {
         let t = self.times_secs;
         let mut back = 0;
-        (0..self.len()).map(move |k| {
+        let mut window = 0;
+        let n = self.len();
+        (0..n).map(move |k| {
             let q = self.measured;
+            // The window holding tick k + 5 (the starts ascend with k).
+            let (w, ahead) = (VELOCITY_HALF_WIDTH, k + VELOCITY_HALF_WIDTH);
+            while self
+                .window_starts
+                .get(window + 1)
+                .is_some_and(|&s| s <= ahead)
+            {
+                window += 1;
+            }
+            let one_window = self.window_starts.get(window).is_some_and(|&s| s + w <= k);
+            let held_creep = if one_window && ahead < n && q[ahead] == q[k - w] {
+                let moved = self.predicted[ahead] - self.predicted[k - w];
+                if moved.abs() >= HELD_CREEP_COUNTS * self.count_rad {
+                    moved.signum()
+                } else {
+                    0.0
+                }
+            } else {
+                0.0
+            };
             let v = derivative(t, q, k, VELOCITY_HALF_WIDTH, false);
             let low_speed_sign = if v.abs() < LOW_SPEED_RAD_S && v != 0.0 {
                 v.signum()
@@ -128,6 +172,7 @@ impl<D: Copy + Into<f64>> Signals<'_, D> {
             Sample {
                 residual: self.predicted[k] - q[k],
                 candidates: [
+                    held_creep,
                     low_speed_sign,
                     v,
                     q[k],
@@ -251,6 +296,7 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
     let n = signals.len();
     if n < 2 {
         let zero = Correlations {
+            held_creep: 0.0,
             low_speed_sign: 0.0,
             velocity: 0.0,
             position: 0.0,
@@ -260,7 +306,7 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
         return (zero, Vec::new());
     }
     let head = n.min(SHIFT_TICKS);
-    let (mut shift_r, mut shift_x) = (0.0, [0.0; 5]);
+    let (mut shift_r, mut shift_x) = (0.0, [0.0; CANDIDATES]);
     for s in signals.samples().take(head) {
         shift_r += s.residual;
         for (acc, x) in shift_x.iter_mut().zip(s.candidates) {
@@ -270,13 +316,13 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
     shift_r /= head as f64;
     let shift_x = shift_x.map(|s| s / head as f64);
     let (mut sr, mut srr) = (0.0, 0.0);
-    let (mut sx, mut sxx, mut srx) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+    let (mut sx, mut sxx, mut srx) = ([0.0; CANDIDATES], [0.0; CANDIDATES], [0.0; CANDIDATES]);
     let mut autocorrelation = Autocorrelation::<MAX_LAG_TICKS>::new();
     for s in signals.samples() {
         let d = s.residual - shift_r;
         sr += d;
         srr += d * d;
-        for i in 0..5 {
+        for i in 0..CANDIDATES {
             let y = s.candidates[i] - shift_x[i];
             sx[i] += y;
             sxx[i] += y * y;
@@ -287,7 +333,7 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
     let count = n as f64;
     // Σ c², Pearson's and the autocorrelation's denominator alike.
     let crr = centred_square(srr, sr, count);
-    let rho: [f64; 5] = std::array::from_fn(|i| {
+    let rho: [f64; CANDIDATES] = std::array::from_fn(|i| {
         let cxx = centred_square(sxx[i], sx[i], count);
         let crx = centred(srx[i], sr, sx[i], count);
         if crr > 0.0 && cxx > 0.0 && crx.is_finite() {
@@ -297,22 +343,26 @@ fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, V
         }
     });
     let correlations = Correlations {
-        low_speed_sign: rho[0],
-        velocity: rho[1],
-        position: rho[2],
-        shifted_duty: rho[3],
-        acceleration: rho[4],
+        held_creep: rho[0],
+        low_speed_sign: rho[1],
+        velocity: rho[2],
+        position: rho[3],
+        shifted_duty: rho[4],
+        acceleration: rho[5],
     };
     (correlations, autocorrelation.finish(sr, crr))
 }
 
 /// Each joint's diagnosis from the tick times, duties (f32 as logged, or f64), measured and
-/// k-step predicted angles; the joints side by side.
+/// k-step predicted angles, the ticks where the prediction restarts and each joint's encoder
+/// count (rad); the joints side by side.
 pub fn diagnose<D: Copy + Into<f64> + Sync>(
     times_secs: &[f64],
     duty: [&[D]; JOINT_COUNT],
     measured: [&[f64]; JOINT_COUNT],
     predicted: [&[f64]; JOINT_COUNT],
+    window_starts: &[usize],
+    count_rad: [f64; JOINT_COUNT],
 ) -> [JointDiagnosis; JOINT_COUNT] {
     use rayon::prelude::*;
     let joints: Vec<JointDiagnosis> = (0..JOINT_COUNT)
@@ -323,6 +373,8 @@ pub fn diagnose<D: Copy + Into<f64> + Sync>(
                 duty: duty[j],
                 measured: measured[j],
                 predicted: predicted[j],
+                window_starts,
+                count_rad: count_rad[j],
             };
             diagnose_joint(&signals)
         })
@@ -360,6 +412,16 @@ mod tests {
 
     fn view(x: &[Vec<f64>; JOINT_COUNT]) -> [&[f64]; JOINT_COUNT] {
         [&x[0], &x[1], &x[2]]
+    }
+
+    /// The encoder count of the tests' joints, rad.
+    const COUNT_RAD: f64 = 1e-3;
+
+    /// `q` read as an encoder of [`COUNT_RAD`] reads it.
+    fn quantised(q: &[f64]) -> Vec<f64> {
+        q.iter()
+            .map(|x| (x / COUNT_RAD).round() * COUNT_RAD)
+            .collect()
     }
 
     /// A leg-like measurement: three sines of different periods.
@@ -421,14 +483,46 @@ mod tests {
     fn the_one_pass_sums_equal_the_column_code_to_1e_13() {
         for n in [0, 1, 2, 7, 49, 50, 51, 3000] {
             let (t, q, d) = signals(n);
+            // The long one quantised, so the leg is held near its turning points (the held
+            // creep), and restarted at ticks 0, 700 and 1500 (a restart inside ±5 ticks leaves a
+            // tick out). (Quantised, a short one is a straight line, and its q̇ varies by
+            // rounding alone, which one and two passes sum differently.)
+            let q = if n >= 1000 {
+                q.map(|q| quantised(&q))
+            } else {
+                q
+            };
+            let starts = [0, 700, 1500];
             let p: [Vec<f64>; JOINT_COUNT] = std::array::from_fn(|j| {
                 q[j].iter()
                     .enumerate()
                     .map(|(k, x)| 1.002 * x + 1e-3 * ((k * 7 + j) as f64).sin())
                     .collect()
             });
-            let dg = diagnose(&t, view(&d), view(&q), view(&p));
+            let dg = diagnose(&t, view(&d), view(&q), view(&p), &starts, [COUNT_RAD; 3]);
             for j in 0..JOINT_COUNT {
+                // From the definition (the module doc): ticks k ± 5 in one window, no new
+                // count between them, the model moved half a count or more.
+                let w = VELOCITY_HALF_WIDTH;
+                let creep: Vec<f64> = (0..n)
+                    .map(|k| {
+                        let inside = k >= w && k + w < n;
+                        let one_window = inside && !starts.iter().any(|&s| k - w < s && s <= k + w);
+                        let moved = if inside {
+                            p[j][k + w] - p[j][k - w]
+                        } else {
+                            0.0
+                        };
+                        if one_window
+                            && q[j][k + w] == q[j][k - w]
+                            && moved.abs() >= 0.5 * COUNT_RAD
+                        {
+                            moved.signum()
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
                 let r: Vec<f64> = p[j].iter().zip(&q[j]).map(|(a, b)| a - b).collect();
                 let v: Vec<f64> = (0..n)
                     .map(|k| derivative(&t, &q[j], k, VELOCITY_HALF_WIDTH, false))
@@ -454,13 +548,21 @@ mod tests {
                     .collect();
                 let c = &dg[j].correlations;
                 let got = [
+                    c.held_creep,
                     c.low_speed_sign,
                     c.velocity,
                     c.position,
                     c.shifted_duty,
                     c.acceleration,
                 ];
-                let want = [&sign, &v, &q[j], &shifted, &acc].map(|x| columns::correlation(&r, x));
+                let want =
+                    [&creep, &sign, &v, &q[j], &shifted, &acc].map(|x| columns::correlation(&r, x));
+                if n == 3000 {
+                    assert!(
+                        creep.iter().any(|&c| c != 0.0),
+                        "joint {j}: no tick of held creep"
+                    );
+                }
                 for (g, w) in got.iter().zip(&want) {
                     assert!(
                         (g - w).abs() <= 1e-13,
@@ -485,7 +587,14 @@ mod tests {
         let (t, q, d) = signals(5000);
         let p: [Vec<f64>; JOINT_COUNT] =
             std::array::from_fn(|j| q[j].iter().map(|x| x * 1.01).collect());
-        let dg = diagnose(&t, view(&d), view(&q), view(&p));
+        let dg = diagnose(
+            &t,
+            view(&d),
+            view(&q),
+            view(&p),
+            &[0],
+            [COUNT_RAD; JOINT_COUNT],
+        );
         for d in &dg {
             assert_eq!(d.strongest, Some("position"), "{d:?}");
             approx::assert_relative_eq!(d.correlations.position, 1.0, epsilon = 1e-9);
@@ -511,7 +620,14 @@ mod tests {
                 .map(|(k, x)| x + 1e-3 * noise((k + 7919 * j) as u64))
                 .collect()
         });
-        let dg = diagnose(&t, view(&d), view(&q), view(&p));
+        let dg = diagnose(
+            &t,
+            view(&d),
+            view(&q),
+            view(&p),
+            &[0],
+            [COUNT_RAD; JOINT_COUNT],
+        );
         for d in &dg {
             assert_eq!(d.strongest, None, "{:?}", d.correlations);
             assert!(d.lags_outside_band < 0.2, "{}", d.lags_outside_band);
@@ -529,10 +645,72 @@ mod tests {
                 })
                 .collect()
         });
-        let dg = diagnose(&t, view(&d), view(&q), view(&p));
+        let dg = diagnose(
+            &t,
+            view(&d),
+            view(&q),
+            view(&p),
+            &[0],
+            [COUNT_RAD; JOINT_COUNT],
+        );
         for d in &dg {
             assert_eq!(d.strongest, Some("shifted_duty"), "{d:?}");
             assert!(d.diagnosis.contains("delay"));
         }
+    }
+
+    /// A leg that sticks for the first 0.2 s of every 0.5 s prediction window, then moves up
+    /// and back down, and a model that creeps on at 0.1 rad/s where it sticks (up in one
+    /// window, down in the next), restarted on the measurement each window: the held creep is
+    /// named. The same model holding as the leg does is not diagnosed as stiction.
+    #[test]
+    fn a_model_that_creeps_where_the_leg_holds_is_diagnosed_as_stiction() {
+        let n = 5000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.002).collect();
+        let starts: Vec<usize> = (0..n).step_by(250).collect();
+        let step = |k: usize| match k % 250 {
+            0..100 => 0.0,
+            100..175 => 6e-4,
+            _ => -6e-4,
+        };
+        let mut q = vec![0.0; n];
+        for k in 1..n {
+            q[k] = q[k - 1] + step(k);
+        }
+        let q = quantised(&q);
+        let creeping: Vec<f64> = (0..n)
+            .map(|k| {
+                let up = (k / 250) % 2 == 0;
+                let held_secs = (k % 250).min(100) as f64 * 0.002;
+                q[k] + if up { 0.1 } else { -0.1 } * held_secs
+            })
+            .collect();
+        let d: Vec<f64> = (0..n).map(|k| 0.3 * (step(k) / 6e-4)).collect();
+        let diagnose_one = |p: &[f64]| {
+            let [first, ..] = diagnose(
+                &t,
+                [&d, &d, &d],
+                [&q, &q, &q],
+                [p, p, p],
+                &starts,
+                [COUNT_RAD; JOINT_COUNT],
+            );
+            first
+        };
+        let creep = diagnose_one(&creeping);
+        assert_eq!(
+            creep.strongest,
+            Some("held_creep"),
+            "{:?}",
+            creep.correlations
+        );
+        assert!(creep.diagnosis.contains("stiction"), "{}", creep.diagnosis);
+        let holding = diagnose_one(&q);
+        assert_eq!(
+            holding.correlations.held_creep, 0.0,
+            "{:?}",
+            holding.correlations
+        );
+        assert_eq!(holding.strongest, None, "{:?}", holding.correlations);
     }
 }

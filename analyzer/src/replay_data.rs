@@ -31,6 +31,8 @@ pub struct ReplayData {
     pub measured_q_rad: [Vec<f64>; JOINT_COUNT],
     /// The loop rate the recorder ran at (`recorder.loop_rate_hz`), Hz.
     pub loop_rate_hz: f64,
+    /// One encoder count of each joint (1 / the calibration's `counts_per_rad`), rad.
+    pub count_rad: [f64; JOINT_COUNT],
     /// The joints' names, from the calibration record.
     pub joint_names: [String; JOINT_COUNT],
 }
@@ -55,6 +57,10 @@ impl ReplayData {
                 )
             }),
             loop_rate_hz: recorder.loop_rate_hz,
+            count_rad: calibration
+                .joints
+                .each_ref()
+                .map(|c| 1.0 / c.counts_per_rad),
             joint_names: calibration.joints.map(|c| c.name),
         })
     }
@@ -101,6 +107,7 @@ impl ReplayData {
             duty,
             measured_q_rad,
             loop_rate_hz: recorder.loop_rate_hz,
+            count_rad: counts_per_rad.map(|c| 1.0 / c),
             joint_names: calibration.joints.map(|c| c.name),
         };
         Ok((data, log_time_nanos))
@@ -122,6 +129,7 @@ impl ReplayData {
             duty: std::array::from_fn(|j| self.duty[j][range.clone()].to_vec()),
             measured_q_rad: std::array::from_fn(|j| part(&self.measured_q_rad[j])),
             loop_rate_hz: self.loop_rate_hz,
+            count_rad: self.count_rad,
             joint_names: self.joint_names.clone(),
         }
     }

@@ -301,13 +301,15 @@ pub fn print_diagnosis(out: &mut impl Write, a: &Analysis) -> Result<()> {
     writeln!(out)?;
     writeln!(
         out,
-        "k-step residual vs: sign(q̇) slow, q̇, q, duty Δ4ms, q̈ (ρ); lags outside the white band"
+        "k-step residual vs: held creep, sign(q̇) slow, q̇, q, duty Δ4ms, q̈ (ρ); lags outside the \
+         white band"
     )?;
     for (name, d) in a.joint_names.iter().zip(&a.diagnosis) {
         let c = &d.correlations;
         writeln!(
             out,
-            "{name:<12} {:>5.2} {:>5.2} {:>5.2} {:>5.2} {:>5.2}  {:>3.0} %  {}",
+            "{name:<12} {:>5.2} {:>5.2} {:>5.2} {:>5.2} {:>5.2} {:>5.2}  {:>3.0} %  {}",
+            c.held_creep,
             c.low_speed_sign,
             c.velocity,
             c.position,

@@ -359,8 +359,15 @@ fn log_diagnosis(rec: &RecordingStream, a: &Analysis) -> Result<()> {
     for (name, d) in a.joint_names.iter().zip(&a.diagnosis) {
         let c = &d.correlations;
         let text = format!(
-            "{name}: {} (ρ with sign(q̇) slow {:.2}, q̇ {:.2}, q {:.2}, duty Δ4ms {:.2}, q̈ {:.2})",
-            d.diagnosis, c.low_speed_sign, c.velocity, c.position, c.shifted_duty, c.acceleration
+            "{name}: {} (ρ with held creep {:.2}, sign(q̇) slow {:.2}, q̇ {:.2}, q {:.2}, \
+             duty Δ4ms {:.2}, q̈ {:.2})",
+            d.diagnosis,
+            c.held_creep,
+            c.low_speed_sign,
+            c.velocity,
+            c.position,
+            c.shifted_duty,
+            c.acceleration
         );
         let level = if d.strongest.is_some() {
             rerun::TextLogLevel::WARN

@@ -246,6 +246,7 @@ mod tests {
             duty: [vec![0.0; n], vec![0.0; n], vec![0.3; n]],
             measured_q_rad: std::array::from_fn(|_| vec![0.0; n]),
             loop_rate_hz: 500.0,
+            count_rad: [2.0 * std::f64::consts::PI / 6400.0; minibot_log::JOINT_COUNT],
             joint_names: std::array::from_fn(|j| format!("joint{j}")),
         }
     }

@@ -19,8 +19,14 @@ fn tiny_analysis(n: usize) -> Analysis {
     let time_secs: Vec<f64> = (0..n).map(|k| k as f64 * 0.002).collect();
     let open_loop_span = metrics::open_loop_spans(&time_secs, m_ref, p_ref, 0.1);
     let duty = [wave(0.5), wave(0.6), wave(0.7)];
-    let diagnosis =
-        crate::diagnosis::diagnose(&time_secs, [&duty[0], &duty[1], &duty[2]], m_ref, p_ref);
+    let diagnosis = crate::diagnosis::diagnose(
+        &time_secs,
+        [&duty[0], &duty[1], &duty[2]],
+        m_ref,
+        p_ref,
+        &[0],
+        [1e-3; JOINT_COUNT],
+    );
     Analysis {
         joint_names: ["hip_roll".into(), "hip_pitch".into(), "knee".into()],
         log_time_nanos: (0..n as i64)
