@@ -16,8 +16,8 @@ recorder's own sim leg (the tool on its own plant). Checked:
   within 0.2 ms of none.
 
 Needs the recorder and analyzer binaries ($RECORDER / $ANALYZER, else $CARGO_TARGET_DIR/debug/…);
-skipped, and said so, without the analyzer. Each fit takes 3–9 CPU-minutes (the ladder fits its
-breakaway levels from two starts).
+skipped, and said so, without the analyzer. Each fit takes 3–9 CPU-minutes: the sim leg's
+fits its breakaway levels from two starts, the plants' from one (`SINGLE_START`).
 """
 
 import json
@@ -101,14 +101,22 @@ def write_masses(t, path):
     return path
 
 
-def fit(fit_file, score_file, name):
-    """Fits `fit_file` (masses given from its truth), validated on `score_file`; returns the fit's
-    JSON and the k-step RMSE of the fitted model on `score_file` over all joints, rad."""
+# Fitted with `--single-start`: the MuJoCo draws and the smooth plant. With both starts (the
+# default) every one of their breakaway levels kept the first level's start, so one start gives
+# the same fits in about half the time (CI's 90 minutes). The sim leg keeps both: its
+# `stiction` level keeps the given start (5.68e-4 against 6.93e-4 rad fitted).
+SINGLE_START = ["--single-start"]
+
+
+def fit(fit_file, score_file, name, extra=()):
+    """Fits `fit_file` (masses given from its truth), validated on `score_file`, with `extra`
+    options; returns the fit's JSON and the k-step RMSE of the fitted model on `score_file` over
+    all joints, rad."""
     t = truth(fit_file)
     masses = write_masses(t, WORK / f"{name}.masses.toml")
     params = WORK / f"{name}.params.toml"
     stdout = run(ANALYZER, "fit", fit_file, "--validate", score_file, "--friction", "auto",
-                 "--params", masses, "--out", params, "--json")
+                 "--params", masses, "--out", params, "--json", *extra)
     (WORK / f"{name}.fit.json").write_text(stdout)  # kept for a look at every level
     result = json.loads(stdout)
     report = json.loads(run(ANALYZER, score_file, "--params", params, "--no-rerun", "--json"))
@@ -151,7 +159,7 @@ def test_the_plant_fits_within_2x_of_the_sim_with_its_delay_and_stiction():
     for seed in (3, 4):
         pa = plant(sim_a, f"plant{seed}-a", "--seed", str(seed))
         pb = plant(sim_b, f"plant{seed}-b", "--seed", str(seed))
-        result, rmse, t = fit(pa, pb, f"plant{seed}")
+        result, rmse, t = fit(pa, pb, f"plant{seed}", SINGLE_START)
         delay, true_delay = value(result, "delay_s"), float(t["delay_s"])
         level = result["ladder"]["chosen"]
         rows.append((seed, rmse, delay, true_delay, level))
@@ -172,7 +180,7 @@ def test_a_plant_without_breakaway_or_delay_gets_neither():
     smooth = ["--seed", "3", "--friction", "smooth", "--delay-s", "0"]
     smooth += [a for j in range(3) for a in ("--set", f"joint{j}.friction.static_ratio=1")]
     pa, pb = plant(sim_a, "smooth-a", *smooth), plant(sim_b, "smooth-b", *smooth)
-    result, rmse, _ = fit(pa, pb, "smooth")
+    result, rmse, _ = fit(pa, pb, "smooth", SINGLE_START)
     delay, level = value(result, "delay_s"), result["ladder"]["chosen"]
     print(f"smooth plant: k-step RMSE {rmse:.3e} rad, delay {delay * 1e3:.3f} ms, level {level}")
     assert level == "coulomb_viscous", level
@@ -180,6 +188,33 @@ def test_a_plant_without_breakaway_or_delay_gets_neither():
     # here: the plant's datasheet drop curve is not our straight-line drop, and the delay takes
     # up a little of the difference. An earlier 0.1 ms bound was missed by 1 µs.)
     assert delay < 0.2e-3, delay
+
+
+def test_the_residual_names_stiction_where_the_plant_sticks_and_not_where_it_does_not():
+    """`analyzer fit` at its default level (Coulomb and viscous friction, the delay estimated),
+    then `analyzer` on the second recording: the residual's diagnosis names the missing
+    stiction ("the model moves where the leg holds") on some joint of each plant with breakaway,
+    and on no joint of the smooth plant."""
+    if not ANALYZER.exists():
+        raise Skipped(f"no analyzer binary at {ANALYZER} (cargo build -p analyzer)")
+    sim_a, sim_b = record("sim-a", FIT_ARGS), record("sim-b", SCORE_ARGS)
+    smooth = ["--seed", "3", "--friction", "smooth", "--delay-s", "0"]
+    smooth += [a for j in range(3) for a in ("--set", f"joint{j}.friction.static_ratio=1")]
+    plants = {"plant3": (["--seed", "3"], True), "plant4": (["--seed", "4"], True),
+              "smooth": (smooth, False)}
+    named = {}
+    for name, (args, _) in plants.items():
+        pa, pb = plant(sim_a, f"{name}-a", *args), plant(sim_b, f"{name}-b", *args)
+        masses = write_masses(truth(pa), WORK / f"{name}.masses.toml")
+        params = WORK / f"{name}.coulomb_viscous.toml"
+        run(ANALYZER, "fit", pa, "--params", masses, "--out", params)
+        report = json.loads(run(ANALYZER, pb, "--params", params, "--no-rerun", "--json"))
+        joints = report["diagnosis"]["joints"]
+        creep = {j: round(d["correlations"]["held_creep"], 2) for j, d in joints.items()}
+        named[name] = [j for j, d in joints.items() if d["strongest"] == "held_creep"]
+        print(f"{name}: held-creep correlation {creep}, named stiction on {named[name]}")
+    for name, (_, sticks) in plants.items():
+        assert bool(named[name]) == sticks, (name, named[name])
 
 
 def main():
