@@ -28,7 +28,7 @@ echo "== [${SECONDS} s] cargo test --workspace"
 cargo test --workspace --locked
 echo "== [${SECONDS} s] tests/plant: the MuJoCo plant's own validation (uses target/debug/recorder)"
 python3 tests/plant/test_plant.py
-echo "== [${SECONDS} s] tests/plant: analyzer fit against MuJoCo plant draws (issue 13's criteria; 25-45 CPU-minutes)"
+echo "== [${SECONDS} s] tests/plant: analyzer fit against MuJoCo plant draws (issue 13's criteria; ~25 min on two cores)"
 python3 tests/plant/test_fit.py
 echo "== [${SECONDS} s] recorder for the Pi (cross-build, tests under qemu-user)"
 scripts/cross-pi.sh
