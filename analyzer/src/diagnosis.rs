@@ -417,6 +417,17 @@ mod tests {
     /// The encoder count of the tests' joints, rad.
     const COUNT_RAD: f64 = 1e-3;
 
+    /// The diagnosis of one prediction window over the whole series, every joint's count
+    /// [`COUNT_RAD`].
+    fn diagnose_unrestarted(
+        t: &[f64],
+        d: &[Vec<f64>; JOINT_COUNT],
+        q: &[Vec<f64>; JOINT_COUNT],
+        p: &[Vec<f64>; JOINT_COUNT],
+    ) -> [JointDiagnosis; JOINT_COUNT] {
+        diagnose(t, view(d), view(q), view(p), &[0], [COUNT_RAD; JOINT_COUNT])
+    }
+
     /// `q` read as an encoder of [`COUNT_RAD`] reads it.
     fn quantised(q: &[f64]) -> Vec<f64> {
         q.iter()
@@ -587,14 +598,7 @@ mod tests {
         let (t, q, d) = signals(5000);
         let p: [Vec<f64>; JOINT_COUNT] =
             std::array::from_fn(|j| q[j].iter().map(|x| x * 1.01).collect());
-        let dg = diagnose(
-            &t,
-            view(&d),
-            view(&q),
-            view(&p),
-            &[0],
-            [COUNT_RAD; JOINT_COUNT],
-        );
+        let dg = diagnose_unrestarted(&t, &d, &q, &p);
         for d in &dg {
             assert_eq!(d.strongest, Some("position"), "{d:?}");
             approx::assert_relative_eq!(d.correlations.position, 1.0, epsilon = 1e-9);
@@ -620,14 +624,7 @@ mod tests {
                 .map(|(k, x)| x + 1e-3 * noise((k + 7919 * j) as u64))
                 .collect()
         });
-        let dg = diagnose(
-            &t,
-            view(&d),
-            view(&q),
-            view(&p),
-            &[0],
-            [COUNT_RAD; JOINT_COUNT],
-        );
+        let dg = diagnose_unrestarted(&t, &d, &q, &p);
         for d in &dg {
             assert_eq!(d.strongest, None, "{:?}", d.correlations);
             assert!(d.lags_outside_band < 0.2, "{}", d.lags_outside_band);
@@ -645,14 +642,7 @@ mod tests {
                 })
                 .collect()
         });
-        let dg = diagnose(
-            &t,
-            view(&d),
-            view(&q),
-            view(&p),
-            &[0],
-            [COUNT_RAD; JOINT_COUNT],
-        );
+        let dg = diagnose_unrestarted(&t, &d, &q, &p);
         for d in &dg {
             assert_eq!(d.strongest, Some("shifted_duty"), "{d:?}");
             assert!(d.diagnosis.contains("delay"));
