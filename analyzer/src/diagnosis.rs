@@ -22,11 +22,12 @@
 //! Why the held creep: a joint stuck by static friction reads no new count, so its q̇ is 0 and
 //! the low-speed sign leaves it out; a model without stiction creeps on there, and its residual
 //! grows the way the model moves. On the MuJoCo leg (tests/plant) fitted with Coulomb and
-//! viscous friction alone, its best joint's ρ was 0.34–0.40 against 0.10–0.17 for the
-//! low-speed sign; with the fitted `stiction` model, or on a plant without breakaway, it was
-//! within ±0.04 (docs/sysid.md). The diagnosis names
-//! the signal with the largest |ρ| when it reaches [`DIAGNOSIS_CORRELATION`]; below that the
-//! residual follows none of them. A k-step residual integrates from each restart, so a missing
+//! viscous friction alone, its best joint's ρ was 0.45–0.46 (test_fit's draws) and 0.35–0.37
+//! (draws 11–13) against 0.12–0.16 for the low-speed sign; with the fitted `stiction` model, or
+//! on a plant without breakaway, it was within ±0.04 (docs/sysid.md).
+//!
+//! The diagnosis names the signal with the largest |ρ| when it reaches
+//! [`DIAGNOSIS_CORRELATION`]; below that the residual follows none of them. A k-step residual integrates from each restart, so a missing
 //! torque shows in it smoothed: the correlations say which direction the model errs in, not how
 //! much.
 
@@ -129,17 +130,35 @@ impl<D: Copy + Into<f64>> Signals<'_, D> {
         self.measured.len().min(self.predicted.len())
     }
 
+    /// The held-creep candidate at tick k, whose k + 5 lies in the window starting at
+    /// `window_start`: the sign of the model's move over k ± 5 where the leg read no new count
+    /// and the model moved at least [`HELD_CREEP_COUNTS`], else 0 (also when k − 5 is in an
+    /// earlier window, or k ± 5 off the ends).
+    fn held_creep(&self, k: usize, window_start: Option<usize>) -> f64 {
+        let w = VELOCITY_HALF_WIDTH;
+        let (q, p) = (self.measured, self.predicted);
+        let inside = window_start.is_some_and(|s| s + w <= k) && k + w < self.len();
+        if !inside || q[k + w] != q[k - w] {
+            return 0.0;
+        }
+        let moved = p[k + w] - p[k - w];
+        if moved.abs() >= HELD_CREEP_COUNTS * self.count_rad {
+            moved.signum()
+        } else {
+            0.0
+        }
+    }
+
     /// The samples in tick order (the duty shift's look-back moves on with them: the times
     /// ascend).
     fn samples(&self) -> impl Iterator<Item = Sample> + '_ {
         let t = self.times_secs;
         let mut back = 0;
         let mut window = 0;
-        let n = self.len();
-        (0..n).map(move |k| {
+        (0..self.len()).map(move |k| {
             let q = self.measured;
             // The window holding tick k + 5 (the starts ascend with k).
-            let (w, ahead) = (VELOCITY_HALF_WIDTH, k + VELOCITY_HALF_WIDTH);
+            let ahead = k + VELOCITY_HALF_WIDTH;
             while self
                 .window_starts
                 .get(window + 1)
@@ -147,17 +166,7 @@ impl<D: Copy + Into<f64>> Signals<'_, D> {
             {
                 window += 1;
             }
-            let one_window = self.window_starts.get(window).is_some_and(|&s| s + w <= k);
-            let held_creep = if one_window && ahead < n && q[ahead] == q[k - w] {
-                let moved = self.predicted[ahead] - self.predicted[k - w];
-                if moved.abs() >= HELD_CREEP_COUNTS * self.count_rad {
-                    moved.signum()
-                } else {
-                    0.0
-                }
-            } else {
-                0.0
-            };
+            let held_creep = self.held_creep(k, self.window_starts.get(window).copied());
             let v = derivative(t, q, k, VELOCITY_HALF_WIDTH, false);
             let low_speed_sign = if v.abs() < LOW_SPEED_RAD_S && v != 0.0 {
                 v.signum()
