@@ -101,6 +101,10 @@ def write_masses(t, path):
     return path
 
 
+# Draw 3 with the recorder's own friction law, no breakaway and no delay: a plant with neither.
+SMOOTH_PLANT = ["--seed", "3", "--friction", "smooth", "--delay-s", "0",
+                *(a for j in range(3) for a in ("--set", f"joint{j}.friction.static_ratio=1"))]
+
 # Fitted with `--single-start`: the MuJoCo draws and the smooth plant. With both starts (the
 # default) every one of their breakaway levels kept the first level's start, so one start gives
 # the same fits in about half the time (CI's 90 minutes). The sim leg keeps both: its
@@ -177,9 +181,7 @@ def test_a_plant_without_breakaway_or_delay_gets_neither():
     if not ANALYZER.exists():
         raise Skipped(f"no analyzer binary at {ANALYZER} (cargo build -p analyzer)")
     sim_a, sim_b = record("sim-a", FIT_ARGS), record("sim-b", SCORE_ARGS)
-    smooth = ["--seed", "3", "--friction", "smooth", "--delay-s", "0"]
-    smooth += [a for j in range(3) for a in ("--set", f"joint{j}.friction.static_ratio=1")]
-    pa, pb = plant(sim_a, "smooth-a", *smooth), plant(sim_b, "smooth-b", *smooth)
+    pa, pb = plant(sim_a, "smooth-a", *SMOOTH_PLANT), plant(sim_b, "smooth-b", *SMOOTH_PLANT)
     result, rmse, _ = fit(pa, pb, "smooth", SINGLE_START)
     delay, level = value(result, "delay_s"), result["ladder"]["chosen"]
     print(f"smooth plant: k-step RMSE {rmse:.3e} rad, delay {delay * 1e3:.3f} ms, level {level}")
@@ -198,10 +200,8 @@ def test_the_residual_names_stiction_where_the_plant_sticks_and_not_where_it_doe
     if not ANALYZER.exists():
         raise Skipped(f"no analyzer binary at {ANALYZER} (cargo build -p analyzer)")
     sim_a, sim_b = record("sim-a", FIT_ARGS), record("sim-b", SCORE_ARGS)
-    smooth = ["--seed", "3", "--friction", "smooth", "--delay-s", "0"]
-    smooth += [a for j in range(3) for a in ("--set", f"joint{j}.friction.static_ratio=1")]
     plants = {"plant3": (["--seed", "3"], True), "plant4": (["--seed", "4"], True),
-              "smooth": (smooth, False)}
+              "smooth": (SMOOTH_PLANT, False)}
     named = {}
     for name, (args, _) in plants.items():
         pa, pb = plant(sim_a, f"{name}-a", *args), plant(sim_b, f"{name}-b", *args)
