@@ -18,10 +18,11 @@ use minibot_log::JOINT_COUNT;
 pub fn aligned(a: &Analysis) -> Result<DataFrame> {
     let n = a.time_secs.len();
     let open_loop = a.open_loop_whole()?;
+    let predicted = a.horizon_columns()?;
     let mut cols = vec![Column::new("time_s".into(), a.time_secs.clone())];
     for j in 0..JOINT_COUNT {
         let name = &a.joint_names[j];
-        let error: Vec<f64> = a.horizon_q_rad[j]
+        let error: Vec<f64> = predicted[j]
             .iter()
             .zip(&a.measured_q_rad[j])
             .map(|(p, m)| p - m)
@@ -32,7 +33,7 @@ pub fn aligned(a: &Analysis) -> Result<DataFrame> {
         ));
         cols.push(Column::new(
             format!("{name}_predicted_rad").into(),
-            a.horizon_q_rad[j].clone(),
+            predicted[j].clone(),
         ));
         cols.push(Column::new(format!("{name}_error_rad").into(), error));
         cols.push(Column::new(
@@ -47,10 +48,7 @@ pub fn aligned(a: &Analysis) -> Result<DataFrame> {
                 .collect::<Vec<f64>>(),
         ));
     }
-    for (which, q) in [
-        ("measured", &a.measured_q_rad),
-        ("predicted", &a.horizon_q_rad),
-    ] {
+    for (which, q) in [("measured", &a.measured_q_rad), ("predicted", predicted)] {
         let mut xyz: [[Vec<f64>; 3]; 3] = Default::default();
         for k in 0..n {
             let ends = a.model.link_ends(&Vector3::from_fn(|j, _| q[j][k]));

@@ -1,14 +1,21 @@
-//! From a recording to measured and predicted angles and their errors.
+//! From a recording to measured and predicted angles and their errors: the analysis's options
+//! and what it finds. `engine.rs` runs it, segment by segment (`segments.rs`), as the ticks
+//! come.
 
 use anyhow::{Context, Result};
 use dynamics::{Plant, SpatialLeg};
 
-use crate::diagnosis::{self, JointDiagnosis};
-use crate::metrics::{self, Metrics, OPEN_LOOP_THRESHOLD_RAD, OpenLoopSpan, SpanWatch};
-use crate::replay::{self, ReplayOptions};
+use crate::diagnosis::JointDiagnosis;
+use crate::metrics::{Metrics, OpenLoopSpan};
+use crate::replay::ReplayOptions;
 use crate::replay_data::ReplayData;
 use minibot_log::JOINT_COUNT;
 use minibot_log::ModelParams;
+
+mod engine;
+mod segments;
+
+pub use segments::SEGMENT_TICKS;
 
 /// How to analyse.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,6 +26,10 @@ pub struct AnalysisOptions {
     pub state_fit_secs: f64,
     /// How much of the open-loop prediction to compute.
     pub open_loop: OpenLoopExtent,
+    /// Keep every tick's columns: the times, duties and measured angles, and the k-step
+    /// prediction (the viewer and the per-tick files show them). Else only the figures are
+    /// kept, and the analysis holds one segment's ticks at a time, however long the recording.
+    pub keep_columns: bool,
 }
 
 /// How much of the open-loop prediction the outputs need.
@@ -26,14 +37,15 @@ pub struct AnalysisOptions {
 pub enum OpenLoopExtent {
     /// Every tick: it is written (`--export`, `--mcap-out`), one row per tick.
     Whole,
-    /// What the viewer draws: until every joint's error has passed [`OPEN_LOOP_THRESHOLD_RAD`],
+    /// What the viewer draws: until every joint's error has passed [`crate::metrics::OPEN_LOOP_THRESHOLD_RAD`],
     /// then at least [`OPEN_LOOP_DRAWN_PAST_SPANS_SECS`] more (on to the end of a block of
-    /// [`replay::OPEN_LOOP_BLOCK_TICKS`]; the whole recording when some joint never passes).
+    /// [`crate::replay::OPEN_LOOP_BLOCK_TICKS`]; the whole recording when some joint never
+    /// passes).
     /// Past that the prediction has spun off the measurement for good (an hour's open loop
     /// turned 1400 times): its angles would only set the plot's scale, and predicting them was
     /// a third of `--save`'s time on an hour.
     Drawn,
-    /// Until every joint's error has passed [`OPEN_LOOP_THRESHOLD_RAD`]: the report's open-loop
+    /// Until every joint's error has passed [`crate::metrics::OPEN_LOOP_THRESHOLD_RAD`]: the report's open-loop
     /// figures are the spans, and predicting on changes none of them. The columns are not kept.
     /// (An hour's open loop leaves within seconds and is one core's 3.6 M RK4 steps.)
     SpansOnly,
@@ -43,10 +55,15 @@ pub enum OpenLoopExtent {
 /// has passed the threshold, s: the divergence itself stays in view, ten seconds of it.
 pub const OPEN_LOOP_DRAWN_PAST_SPANS_SECS: f64 = 10.0;
 
-/// Measured and predicted joint angles at the measured sample times, and their errors.
+/// Measured and predicted joint angles at the measured sample times, and their errors. The
+/// columns are every tick's with [`AnalysisOptions::keep_columns`], else empty.
 #[derive(Debug, Clone)]
 pub struct Analysis {
     pub joint_names: [String; JOINT_COUNT],
+    /// The ticks analysed.
+    pub ticks: usize,
+    /// The last tick's time from the first's, s.
+    pub duration_secs: f64,
     /// Log time of each tick (CLOCK_MONOTONIC), ns.
     pub log_time_nanos: Vec<i64>,
     /// Joint 1's sample time from the first tick, s (the time axis of the tables).
@@ -59,11 +76,12 @@ pub struct Analysis {
     /// [`OpenLoopExtent::Whole`], the ticks drawn for [`OpenLoopExtent::Drawn`], `None` for
     /// [`OpenLoopExtent::SpansOnly`].
     pub open_loop_q_rad: Option<[Vec<f64>; JOINT_COUNT]>,
-    /// Predictions restarted from the measured state every horizon.
-    pub horizon_q_rad: [Vec<f64>; JOINT_COUNT],
+    /// Predictions restarted from the measured state every horizon, every tick; `None` unless
+    /// [`AnalysisOptions::keep_columns`].
+    pub horizon_q_rad: Option<[Vec<f64>; JOINT_COUNT]>,
     pub horizon_window_starts: Vec<usize>,
     /// Per joint: how long the open-loop prediction stays within
-    /// [`OPEN_LOOP_THRESHOLD_RAD`], and its RMSE and largest error over that span.
+    /// [`crate::metrics::OPEN_LOOP_THRESHOLD_RAD`], and its RMSE and largest error over that span.
     pub open_loop_span: [OpenLoopSpan; JOINT_COUNT],
     pub horizon: Metrics,
     /// Per joint: what the k-step residual follows (`diagnosis.rs`).
@@ -72,125 +90,89 @@ pub struct Analysis {
     pub model: SpatialLeg,
 }
 
-/// Simulates the recording's commands with `params` and compares; `data` and `log_time_nanos`
-/// (from [`ReplayData::take_from`]) become the analysis's columns, not copied.
-pub fn analyse(
-    data: ReplayData,
-    log_time_nanos: Vec<i64>,
-    params: &ModelParams,
+/// An analysis fed its recording block by block as it is read: with
+/// [`AnalysisOptions::keep_columns`] off, what it holds does not grow with the recording.
+pub struct AnalysisRun {
+    engine: engine::Engine,
+    model: SpatialLeg,
     options: AnalysisOptions,
-) -> Result<Analysis> {
-    let model = SpatialLeg::new(params.leg);
-    let plant = Plant::with_actuators(model, params.actuators);
-    let max_step_secs = data.max_step_secs();
-    let (open, horizon) = {
-        let input = data.input();
-        let replay_options = |horizon_secs| ReplayOptions {
+}
+
+impl AnalysisRun {
+    /// For a recording whose replay data (loop rate, counts, joint names) is that of `empty`.
+    pub fn new(empty: ReplayData, params: &ModelParams, options: AnalysisOptions) -> AnalysisRun {
+        Self::with_segments(empty, params, options, SEGMENT_TICKS)
+    }
+
+    /// As [`AnalysisRun::new`], with segments of at least `segment_ticks` ticks (tests cut
+    /// smaller).
+    fn with_segments(
+        empty: ReplayData,
+        params: &ModelParams,
+        options: AnalysisOptions,
+        segment_ticks: usize,
+    ) -> AnalysisRun {
+        let model = SpatialLeg::new(params.leg);
+        let replay = ReplayOptions {
             delay_secs: params.delay_s,
-            horizon_secs,
+            horizon_secs: Some(options.horizon_secs),
             state_fit_secs: options.state_fit_secs,
-            max_step_secs,
+            max_step_secs: empty.max_step_secs(),
         };
-        let open_loop = || match options.open_loop {
-            OpenLoopExtent::Whole => replay::replay(&plant, &input, &replay_options(None)),
-            OpenLoopExtent::SpansOnly | OpenLoopExtent::Drawn => {
-                let past_secs = match options.open_loop {
-                    OpenLoopExtent::Drawn => OPEN_LOOP_DRAWN_PAST_SPANS_SECS,
-                    _ => 0.0,
-                };
-                let mut watch = SpanWatch::new(OPEN_LOOP_THRESHOLD_RAD);
-                let measured = view(&data.measured_q_rad);
-                let t = &data.hold_times_secs;
-                // The time of the last tick predicted when every joint had passed.
-                let mut passed_at_secs = None;
-                replay::open_loop_until(&plant, &input, &replay_options(None), |predicted| {
-                    let last_secs = t[predicted[0].len() - 1];
-                    if passed_at_secs.is_none() && watch.every_joint_passed(measured, predicted) {
-                        passed_at_secs = Some(last_secs);
-                    }
-                    passed_at_secs.is_some_and(|at| last_secs - at >= past_secs)
-                })
-            }
-        };
-        let k_step = || replay::replay(&plant, &input, &replay_options(Some(options.horizon_secs)));
-        // Each timed on its own: they run side by side, so their times overlap (`-v` shows them).
-        fn timed<T>(run: impl FnOnce() -> T) -> (T, f64) {
-            let start = std::time::Instant::now();
-            let result = run();
-            (result, start.elapsed().as_secs_f64())
+        let plant = Plant::with_actuators(model, params.actuators);
+        AnalysisRun {
+            engine: engine::Engine::new(plant, empty, replay, options, segment_ticks),
+            model,
+            options,
         }
-        let ((open, open_secs), (horizon, horizon_secs)) =
-            rayon::join(|| timed(open_loop), || timed(k_step));
-        log::info!(
-            "detail_secs open_loop={open_secs:.3} ({} of {} ticks)",
-            open.q_rad[0].len(),
-            data.hold_times_secs.len()
-        );
-        log::info!("detail_secs k_step={horizon_secs:.3}");
-        (open, horizon)
-    };
-    let metrics_start = std::time::Instant::now();
-    let ReplayData {
-        hold_times_secs,
-        sample_times_secs,
-        duty,
-        measured_q_rad,
-        joint_names,
-        count_rad,
-        ..
-    } = data;
-    // The sample times were for the alignment only: freed before the metrics (~86 MB an hour).
-    drop(sample_times_secs);
-    // The k-step errors (with the open loop's spans, which stop at their first exceedance)
-    // beside the diagnosis; each sums in tick order: the same figures however the cores share
-    // them.
-    let measured = view(&measured_q_rad);
-    let ((horizon_metrics, open_loop_span), diagnosis) = rayon::join(
-        || {
-            let spans = metrics::open_loop_spans(
-                &hold_times_secs,
-                measured,
-                view(&open.q_rad),
-                OPEN_LOOP_THRESHOLD_RAD,
-            );
-            (
-                metrics::compute(&model, measured, view(&horizon.q_rad)),
-                spans,
-            )
-        },
-        || {
-            diagnosis::diagnose(
-                &hold_times_secs,
-                [&duty[0], &duty[1], &duty[2]],
-                measured,
-                view(&horizon.q_rad),
-                &horizon.window_starts,
-                count_rad,
-            )
-        },
-    );
-    log::info!(
-        "detail_secs metrics={:.3}",
-        metrics_start.elapsed().as_secs_f64()
-    );
-    Ok(Analysis {
-        joint_names,
-        log_time_nanos,
-        time_secs: hold_times_secs,
-        duty,
-        measured_q_rad,
-        open_loop_q_rad: (options.open_loop != OpenLoopExtent::SpansOnly).then_some(open.q_rad),
-        horizon_q_rad: horizon.q_rad,
-        horizon_window_starts: horizon.window_starts,
-        open_loop_span,
-        horizon: horizon_metrics,
-        diagnosis,
-        options,
-        model,
-    })
+    }
+
+    /// The next ticks: their replay data and log times.
+    pub fn push(&mut self, block: ReplayData, log_time_nanos: Vec<i64>) {
+        self.engine.push(block, log_time_nanos);
+    }
+
+    /// Analyses the rest and gives the analysis.
+    pub fn finish(self) -> Analysis {
+        let found = self.engine.finish();
+        let keep = self.options.keep_columns;
+        let ReplayData {
+            hold_times_secs,
+            duty,
+            measured_q_rad,
+            joint_names,
+            ..
+        } = found.data;
+        let kept = |c: Vec<f64>| if keep { c } else { Vec::new() };
+        Analysis {
+            joint_names,
+            ticks: found.ticks,
+            duration_secs: found.duration_secs,
+            log_time_nanos: found.log_time_nanos,
+            time_secs: kept(hold_times_secs),
+            duty: duty.map(|d| if keep { d } else { Vec::new() }),
+            measured_q_rad: measured_q_rad.map(kept),
+            open_loop_q_rad: found.open_loop_q_rad,
+            horizon_q_rad: found.k_step_q_rad,
+            horizon_window_starts: found.window_starts,
+            open_loop_span: found.open_loop_span,
+            horizon: found.k_step,
+            diagnosis: found.diagnosis,
+            options: self.options,
+            model: self.model,
+        }
+    }
 }
 
 impl Analysis {
+    /// The k-step prediction of every tick (analysed with [`AnalysisOptions::keep_columns`]).
+    pub fn horizon_columns(&self) -> Result<&[Vec<f64>; JOINT_COUNT]> {
+        self.horizon_q_rad.as_ref().context(
+            "internal error: the k-step prediction was summed for the report only \
+             (AnalysisOptions::keep_columns off), not kept",
+        )
+    }
+
     /// The whole open loop, for the outputs that write every tick (analysed with
     /// [`OpenLoopExtent::Whole`]).
     pub fn open_loop_whole(&self) -> Result<&[Vec<f64>; JOINT_COUNT]> {
@@ -215,14 +197,25 @@ impl Analysis {
     }
 }
 
-fn view(q: &[Vec<f64>; JOINT_COUNT]) -> [&[f64]; JOINT_COUNT] {
-    [&q[0], &q[1], &q[2]]
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::replay::{self, Prediction};
+    use crate::{diagnosis, metrics};
     use dynamics::nalgebra::Vector3;
+
+    /// The analysis of the whole recording, pushed at once.
+    fn analyse(data: ReplayData, params: &ModelParams, options: AnalysisOptions) -> Analysis {
+        let n = data.len() as i64;
+        let mut run = AnalysisRun::new(data.empty_like(), params, options);
+        run.push(data, (0..n).map(|k| k * 1_000_000).collect());
+        run.finish()
+    }
+
+    fn view(q: &[Vec<f64>; JOINT_COUNT]) -> [&[f64]; JOINT_COUNT] {
+        [&q[0], &q[1], &q[2]]
+    }
+
     use dynamics::{Command, JointActuator, LegParams, LegState, rk4_step};
 
     const TICK_SECS: f64 = 0.001;
@@ -273,14 +266,13 @@ mod tests {
     }
 
     fn analysed(data: &ReplayData, open_loop: OpenLoopExtent) -> Analysis {
-        let n = data.hold_times_secs.len() as i64;
         let options = AnalysisOptions {
             horizon_secs: 0.5,
             state_fit_secs: 0.05,
             open_loop,
+            keep_columns: true,
         };
-        let log_time_nanos = (0..n).map(|k| k * 1_000_000).collect();
-        analyse(data.clone(), log_time_nanos, &params(), options).unwrap()
+        analyse(data.clone(), &params(), options)
     }
 
     #[test]
@@ -333,5 +325,154 @@ mod tests {
         assert!(drawn.open_loop_span.iter().all(|s| !s.exceeded));
         let columns = drawn.open_loop_whole().unwrap();
         assert_eq!(columns[0].len(), data.hold_times_secs.len());
+    }
+
+    /// The whole reference: each figure computed over the whole recording's columns.
+    fn by_columns(data: &ReplayData, params: &ModelParams) -> (Prediction, Analysis) {
+        let plant = Plant::with_actuators(SpatialLeg::new(params.leg), params.actuators);
+        let options = |horizon_secs| ReplayOptions {
+            delay_secs: params.delay_s,
+            horizon_secs,
+            state_fit_secs: 0.05,
+            max_step_secs: data.max_step_secs(),
+        };
+        let k_step = replay::replay(&plant, &data.input(), &options(Some(0.5)));
+        let open = replay::replay(&plant, &data.input(), &options(None));
+        let measured = view(&data.measured_q_rad);
+        let mut a = analysed_with(data, params, OpenLoopExtent::Whole, usize::MAX, data.len());
+        a.horizon = metrics::compute(&plant.model, measured, view(&k_step.q_rad));
+        a.diagnosis = diagnosis::diagnose(
+            &data.hold_times_secs,
+            [&data.duty[0], &data.duty[1], &data.duty[2]],
+            measured,
+            view(&k_step.q_rad),
+            &k_step.window_starts,
+            data.count_rad,
+        );
+        a.open_loop_span = metrics::open_loop_spans(
+            &data.hold_times_secs,
+            measured,
+            view(&open.q_rad),
+            metrics::OPEN_LOOP_THRESHOLD_RAD,
+        );
+        (open, a)
+    }
+
+    /// The analysis pushed in blocks of `block_ticks`, in segments of `segment_ticks` (columns
+    /// kept with the whole extent); also the most ticks it held at once.
+    fn analysed_with(
+        data: &ReplayData,
+        params: &ModelParams,
+        open_loop: OpenLoopExtent,
+        segment_ticks: usize,
+        block_ticks: usize,
+    ) -> Analysis {
+        analysed_holding(data, params, open_loop, segment_ticks, block_ticks).0
+    }
+
+    fn analysed_holding(
+        data: &ReplayData,
+        params: &ModelParams,
+        open_loop: OpenLoopExtent,
+        segment_ticks: usize,
+        block_ticks: usize,
+    ) -> (Analysis, usize) {
+        let options = AnalysisOptions {
+            horizon_secs: 0.5,
+            state_fit_secs: 0.05,
+            open_loop,
+            keep_columns: open_loop == OpenLoopExtent::Whole,
+        };
+        let mut run = AnalysisRun::with_segments(data.empty_like(), params, options, segment_ticks);
+        let mut held = 0;
+        let n = data.len();
+        for from in (0..n).step_by(block_ticks) {
+            let block = data.slice(from..(from + block_ticks).min(n));
+            let log_time_nanos = (from..from + block.len()).map(|k| k as i64).collect();
+            run.push(block, log_time_nanos);
+            held = held.max(run.engine.held_ticks());
+        }
+        (run.finish(), held)
+    }
+
+    #[test]
+    fn the_analysis_pushed_in_blocks_is_the_analysis_of_the_whole() {
+        let mut data = recording(6.0, true);
+        // A measurement the model does not follow exactly, quantised as an encoder reads it.
+        for (j, q) in data.measured_q_rad.iter_mut().enumerate() {
+            for (k, x) in q.iter_mut().enumerate() {
+                let wobble = 2e-3 * ((k as f64) * 0.013 + j as f64).sin();
+                *x = ((*x + wobble) / 1e-3).round() * 1e-3;
+            }
+        }
+        let n = data.len();
+        // 30 ms of delay reaches back past the segments' margin of ticks.
+        for delay_s in [0.0, 0.03] {
+            let params = ModelParams {
+                delay_s,
+                ..params()
+            };
+            let (open, whole) = by_columns(&data, &params);
+            assert!(
+                whole.open_loop_span.iter().all(|s| s.exceeded),
+                "delay {delay_s}"
+            );
+            // Segments of two windows (1000 ticks: the diagnosis's shift is the same), pushed
+            // whole, in blocks of 333 ticks and tick by tick; and one segment.
+            for (segment_ticks, block_ticks) in [(700, n), (700, 333), (700, 1), (usize::MAX, n)] {
+                let case =
+                    format!("delay {delay_s}, segments {segment_ticks}, blocks {block_ticks}");
+                let kept = analysed_with(
+                    &data,
+                    &params,
+                    OpenLoopExtent::Whole,
+                    segment_ticks,
+                    block_ticks,
+                );
+                assert_eq!(kept.horizon_q_rad, whole.horizon_q_rad, "{case}");
+                assert_eq!(kept.open_loop_q_rad.as_ref(), Some(&open.q_rad), "{case}");
+                assert_eq!(kept.measured_q_rad, data.measured_q_rad, "{case}");
+                let (summed, held) = analysed_holding(
+                    &data,
+                    &params,
+                    OpenLoopExtent::SpansOnly,
+                    segment_ticks,
+                    block_ticks,
+                );
+                assert!(summed.horizon_q_rad.is_none() && summed.time_secs.is_empty());
+                for a in [&kept, &summed] {
+                    assert_eq!(a.ticks, n);
+                    assert_eq!(a.duration_secs, data.hold_times_secs[n - 1]);
+                    assert_eq!(a.horizon_window_starts, whole.horizon_window_starts);
+                    // The sums go in tick order: the same to the bit, but for the link ends,
+                    // summed in four parts of each segment.
+                    assert_eq!(a.diagnosis, whole.diagnosis, "{case}");
+                    assert_eq!(a.open_loop_span, whole.open_loop_span, "{case}");
+                    assert_eq!(a.horizon.joint_rad, whole.horizon.joint_rad, "{case}");
+                    for (x, y) in a.horizon.link_end_m.iter().zip(&whole.horizon.link_end_m) {
+                        assert_eq!((x.max, x.samples), (y.max, y.samples), "{case}");
+                        assert!(
+                            (x.rmse - y.rmse).abs() <= 1e-14 * y.rmse,
+                            "{case}: {x:?} {y:?}"
+                        );
+                    }
+                }
+                // Cut into segments, it held two segments' ticks at most, not the recording's.
+                if segment_ticks == 700 && block_ticks < n {
+                    assert!(
+                        held <= 1000 + 500 + block_ticks,
+                        "{case}: held {held} of {n}"
+                    );
+                }
+            }
+            assert!(
+                whole
+                    .diagnosis
+                    .iter()
+                    .any(|d| d.correlations.velocity != 0.0),
+                "{:?}",
+                whole.diagnosis
+            );
+        }
     }
 }

@@ -109,11 +109,15 @@ struct Signals<'a, D> {
     times_secs: &'a [f64],
     duty: &'a [D],
     measured: &'a [f64],
+    /// The prediction at the ticks `summed` (its first value is tick `summed.start`'s).
     predicted: &'a [f64],
-    /// The ticks where the prediction restarts (ascending, from 0).
+    /// The ticks where the prediction restarts (ascending): each one in `summed`, and the
+    /// next after it when there is one.
     window_starts: &'a [usize],
     /// One encoder count, rad.
     count_rad: f64,
+    /// The ticks whose samples are summed; the others are read for their neighbours.
+    summed: std::ops::Range<usize>,
 }
 
 /// The candidate signals, in [`Correlations::named`]'s order.
@@ -127,7 +131,12 @@ struct Sample {
 
 impl<D: Copy + Into<f64>> Signals<'_, D> {
     fn len(&self) -> usize {
-        self.measured.len().min(self.predicted.len())
+        self.measured.len()
+    }
+
+    /// The prediction at tick `k` (in `summed`).
+    fn predicted(&self, k: usize) -> f64 {
+        self.predicted[k - self.summed.start]
     }
 
     /// The held-creep candidate at tick k, whose k + 5 lies in the window starting at
@@ -136,12 +145,13 @@ impl<D: Copy + Into<f64>> Signals<'_, D> {
     /// earlier window, or k ± 5 off the ends).
     fn held_creep(&self, k: usize, window_start: Option<usize>) -> f64 {
         let w = VELOCITY_HALF_WIDTH;
-        let (q, p) = (self.measured, self.predicted);
+        let q = self.measured;
         let inside = window_start.is_some_and(|s| s + w <= k) && k + w < self.len();
         if !inside || q[k + w] != q[k - w] {
             return 0.0;
         }
-        let moved = p[k + w] - p[k - w];
+        // Both in one window, and so in `summed`.
+        let moved = self.predicted(k + w) - self.predicted(k - w);
         if moved.abs() >= HELD_CREEP_COUNTS * self.count_rad {
             moved.signum()
         } else {
@@ -149,13 +159,13 @@ impl<D: Copy + Into<f64>> Signals<'_, D> {
         }
     }
 
-    /// The samples in tick order (the duty shift's look-back moves on with them: the times
-    /// ascend).
+    /// The samples of the ticks `summed`, in tick order (the duty shift's look-back moves on
+    /// with them: the times ascend).
     fn samples(&self) -> impl Iterator<Item = Sample> + '_ {
         let t = self.times_secs;
         let mut back = 0;
         let mut window = 0;
-        (0..self.len()).map(move |k| {
+        self.summed.clone().map(move |k| {
             let q = self.measured;
             // The window holding tick k + 5 (the starts ascend with k).
             let ahead = k + VELOCITY_HALF_WIDTH;
@@ -179,7 +189,7 @@ impl<D: Copy + Into<f64>> Signals<'_, D> {
             }
             let shifted_duty = self.duty[k].into() - self.duty[back.min(k)].into();
             Sample {
-                residual: self.predicted[k] - q[k],
+                residual: self.predicted(k) - q[k],
                 candidates: [
                     held_creep,
                     low_speed_sign,
@@ -213,7 +223,7 @@ fn derivative(t: &[f64], q: &[f64], k: usize, w: usize, second: bool) -> f64 {
 }
 
 /// R(ℓ) = Σ c_k·c_{k+ℓ} / Σ c_k², ℓ = 1 … L, c = r − r̄, from the shifted residuals
-/// d = r − K as they come (see [`joint_sums`]). The last L are kept twice over in `window`,
+/// d = r − K as they come (see [`JointSums`]). The last L are kept twice over in `window`,
 /// newest first, so at every tick they are one slice in the order of `sums` (a loop the
 /// compiler vectorises); the first L are kept for the centring at the end:
 ///
@@ -296,75 +306,168 @@ fn centred_square(s_aa: f64, s_a: f64, n: f64) -> f64 {
 }
 
 /// One joint's correlations (Pearson's; 0 when either side does not vary) and autocorrelation,
-/// in one pass over the samples, summing about a shift K per series, the mean of its first
-/// [`SHIFT_TICKS`] samples (the shifted-data algorithm; Chan, Golub and LeVeque, 1983): with
-/// d = x − K, Σ (x − x̄)(y − ȳ) = Σ d_x·d_y − Σ d_x·Σ d_y / n, which loses only what the
-/// distance of K from the mean costs. Within 1e-13 of the two-pass column code (the test below;
-/// 8.8e-15 at most there); it computes each tick's candidates once instead of twice.
-fn joint_sums<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> (Correlations, Vec<f64>) {
-    let n = signals.len();
-    if n < 2 {
-        let zero = Correlations {
-            held_creep: 0.0,
-            low_speed_sign: 0.0,
-            velocity: 0.0,
-            position: 0.0,
-            shifted_duty: 0.0,
-            acceleration: 0.0,
+/// in one pass over the samples as they come, part by part, summing about a shift K per series,
+/// the mean of its first [`SHIFT_TICKS`] samples (the shifted-data algorithm; Chan, Golub and
+/// LeVeque, 1983): with d = x − K, Σ (x − x̄)(y − ȳ) = Σ d_x·d_y − Σ d_x·Σ d_y / n, which loses
+/// only what the distance of K from the mean costs. Within 1e-13 of the two-pass column code
+/// (the test below; 8.8e-15 at most there); it computes each tick's candidates once instead of
+/// twice, and holds none of them. The same samples in the same order give the same sums to the
+/// bit, however the recording is cut into parts.
+struct JointSums {
+    /// K of the residual and of each candidate: from the first part's first samples.
+    shift: Option<(f64, [f64; CANDIDATES])>,
+    sr: f64,
+    srr: f64,
+    sx: [f64; CANDIDATES],
+    sxx: [f64; CANDIDATES],
+    srx: [f64; CANDIDATES],
+    autocorrelation: Autocorrelation<MAX_LAG_TICKS>,
+    samples: usize,
+}
+
+impl JointSums {
+    fn new() -> Self {
+        Self {
+            shift: None,
+            sr: 0.0,
+            srr: 0.0,
+            sx: [0.0; CANDIDATES],
+            sxx: [0.0; CANDIDATES],
+            srx: [0.0; CANDIDATES],
+            autocorrelation: Autocorrelation::new(),
+            samples: 0,
+        }
+    }
+
+    #[allow(clippy::needless_range_loop)] // i indexes five arrays at once
+    fn add<D: Copy + Into<f64>>(&mut self, signals: &Signals<'_, D>) {
+        let (shift_r, shift_x) = *self.shift.get_or_insert_with(|| {
+            let head = signals.summed.len().clamp(1, SHIFT_TICKS);
+            let (mut shift_r, mut shift_x) = (0.0, [0.0; CANDIDATES]);
+            for s in signals.samples().take(head) {
+                shift_r += s.residual;
+                for (acc, x) in shift_x.iter_mut().zip(s.candidates) {
+                    *acc += x;
+                }
+            }
+            (shift_r / head as f64, shift_x.map(|s| s / head as f64))
+        });
+        for s in signals.samples() {
+            let d = s.residual - shift_r;
+            self.sr += d;
+            self.srr += d * d;
+            for i in 0..CANDIDATES {
+                let y = s.candidates[i] - shift_x[i];
+                self.sx[i] += y;
+                self.sxx[i] += y * y;
+                self.srx[i] += d * y;
+            }
+            self.autocorrelation.push(d);
+            self.samples += 1;
+        }
+    }
+
+    fn finish(&self) -> (Correlations, Vec<f64>) {
+        let n = self.samples;
+        if n < 2 {
+            let zero = Correlations {
+                held_creep: 0.0,
+                low_speed_sign: 0.0,
+                velocity: 0.0,
+                position: 0.0,
+                shifted_duty: 0.0,
+                acceleration: 0.0,
+            };
+            return (zero, Vec::new());
+        }
+        let count = n as f64;
+        let (sr, sx) = (self.sr, self.sx);
+        // Σ c², Pearson's and the autocorrelation's denominator alike.
+        let crr = centred_square(self.srr, sr, count);
+        let rho: [f64; CANDIDATES] = std::array::from_fn(|i| {
+            let cxx = centred_square(self.sxx[i], sx[i], count);
+            let crx = centred(self.srx[i], sr, sx[i], count);
+            if crr > 0.0 && cxx > 0.0 && crx.is_finite() {
+                crx / (crr * cxx).sqrt()
+            } else {
+                0.0
+            }
+        });
+        let correlations = Correlations {
+            held_creep: rho[0],
+            low_speed_sign: rho[1],
+            velocity: rho[2],
+            position: rho[3],
+            shifted_duty: rho[4],
+            acceleration: rho[5],
         };
-        return (zero, Vec::new());
+        (correlations, self.autocorrelation.finish(sr, crr))
     }
-    let head = n.min(SHIFT_TICKS);
-    let (mut shift_r, mut shift_x) = (0.0, [0.0; CANDIDATES]);
-    for s in signals.samples().take(head) {
-        shift_r += s.residual;
-        for (acc, x) in shift_x.iter_mut().zip(s.candidates) {
-            *acc += x;
+}
+
+/// The diagnosis's sums, fed the recording part by part in tick order
+/// ([`DiagnosisSums::add`]), the joints side by side; `diagnose` (the tests') is one part, the
+/// whole recording.
+pub struct DiagnosisSums {
+    joints: [JointSums; JOINT_COUNT],
+    count_rad: [f64; JOINT_COUNT],
+}
+
+/// One part of the recording for [`DiagnosisSums::add`]: the columns of the ticks around it
+/// (times, duties and measured angles), the prediction over the ticks `summed` alone, and the
+/// window starts in `summed` with the next one after it. Indices are into the columns. Every
+/// sample reads its tick's neighbours up to [`REACH_TICKS`] away and the duty
+/// [`DUTY_SHIFT_SECS`] before it: the columns hold those, or end where the recording does.
+pub struct Part<'a, D> {
+    pub times_secs: &'a [f64],
+    pub duty: [&'a [D]; JOINT_COUNT],
+    pub measured: [&'a [f64]; JOINT_COUNT],
+    pub predicted: [&'a [f64]; JOINT_COUNT],
+    pub window_starts: &'a [usize],
+    pub summed: std::ops::Range<usize>,
+}
+
+/// How far from its tick a sample reads the measurement, ticks (q̈'s differences).
+pub const REACH_TICKS: usize = ACCELERATION_HALF_WIDTH;
+
+impl DiagnosisSums {
+    /// Sums for joints of these encoder counts, rad.
+    pub fn new(count_rad: [f64; JOINT_COUNT]) -> Self {
+        Self {
+            joints: std::array::from_fn(|_| JointSums::new()),
+            count_rad,
         }
     }
-    shift_r /= head as f64;
-    let shift_x = shift_x.map(|s| s / head as f64);
-    let (mut sr, mut srr) = (0.0, 0.0);
-    let (mut sx, mut sxx, mut srx) = ([0.0; CANDIDATES], [0.0; CANDIDATES], [0.0; CANDIDATES]);
-    let mut autocorrelation = Autocorrelation::<MAX_LAG_TICKS>::new();
-    for s in signals.samples() {
-        let d = s.residual - shift_r;
-        sr += d;
-        srr += d * d;
-        for i in 0..CANDIDATES {
-            let y = s.candidates[i] - shift_x[i];
-            sx[i] += y;
-            sxx[i] += y * y;
-            srx[i] += d * y;
-        }
-        autocorrelation.push(d);
+
+    /// Sums the part's samples (after those of the parts before it).
+    pub fn add<D: Copy + Into<f64> + Sync>(&mut self, part: &Part<'_, D>) {
+        use rayon::prelude::*;
+        self.joints
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(j, sums)| {
+                sums.add(&Signals {
+                    times_secs: part.times_secs,
+                    duty: part.duty[j],
+                    measured: part.measured[j],
+                    predicted: part.predicted[j],
+                    window_starts: part.window_starts,
+                    count_rad: self.count_rad[j],
+                    summed: part.summed.clone(),
+                })
+            });
     }
-    let count = n as f64;
-    // Σ c², Pearson's and the autocorrelation's denominator alike.
-    let crr = centred_square(srr, sr, count);
-    let rho: [f64; CANDIDATES] = std::array::from_fn(|i| {
-        let cxx = centred_square(sxx[i], sx[i], count);
-        let crx = centred(srx[i], sr, sx[i], count);
-        if crr > 0.0 && cxx > 0.0 && crx.is_finite() {
-            crx / (crr * cxx).sqrt()
-        } else {
-            0.0
-        }
-    });
-    let correlations = Correlations {
-        held_creep: rho[0],
-        low_speed_sign: rho[1],
-        velocity: rho[2],
-        position: rho[3],
-        shifted_duty: rho[4],
-        acceleration: rho[5],
-    };
-    (correlations, autocorrelation.finish(sr, crr))
+
+    /// Each joint's diagnosis from the samples summed.
+    pub fn finish(&self) -> [JointDiagnosis; JOINT_COUNT] {
+        self.joints.each_ref().map(diagnose_joint)
+    }
 }
 
 /// Each joint's diagnosis from the tick times, duties (f32 as logged, or f64), measured and
 /// k-step predicted angles, the ticks where the prediction restarts and each joint's encoder
 /// count (rad); the joints side by side.
+#[cfg(test)]
 pub fn diagnose<D: Copy + Into<f64> + Sync>(
     times_secs: &[f64],
     duty: [&[D]; JOINT_COUNT],
@@ -373,34 +476,28 @@ pub fn diagnose<D: Copy + Into<f64> + Sync>(
     window_starts: &[usize],
     count_rad: [f64; JOINT_COUNT],
 ) -> [JointDiagnosis; JOINT_COUNT] {
-    use rayon::prelude::*;
-    let joints: Vec<JointDiagnosis> = (0..JOINT_COUNT)
-        .into_par_iter()
-        .map(|j| {
-            let signals = Signals {
-                times_secs,
-                duty: duty[j],
-                measured: measured[j],
-                predicted: predicted[j],
-                window_starts,
-                count_rad: count_rad[j],
-            };
-            diagnose_joint(&signals)
-        })
-        .collect();
-    let mut joints = joints.into_iter();
-    std::array::from_fn(|_| joints.next().expect("one diagnosis per joint"))
+    let n = measured.iter().chain(&predicted).map(|c| c.len()).min();
+    let mut sums = DiagnosisSums::new(count_rad);
+    sums.add(&Part {
+        times_secs,
+        duty,
+        measured,
+        predicted,
+        window_starts,
+        summed: 0..n.unwrap_or(0),
+    });
+    sums.finish()
 }
 
-fn diagnose_joint<D: Copy + Into<f64>>(signals: &Signals<'_, D>) -> JointDiagnosis {
-    let (correlations, autocorrelation) = joint_sums(signals);
+fn diagnose_joint(sums: &JointSums) -> JointDiagnosis {
+    let (correlations, autocorrelation) = sums.finish();
     let strongest = correlations
         .named()
         .into_iter()
         .filter(|(_, c)| c.abs() >= DIAGNOSIS_CORRELATION)
         .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
         .map(|(name, _)| name);
-    let white_band = 1.96 / (signals.len().max(1) as f64).sqrt();
+    let white_band = 1.96 / (sums.samples.max(1) as f64).sqrt();
     let outside = autocorrelation
         .iter()
         .filter(|c| c.abs() > white_band)

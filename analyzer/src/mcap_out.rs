@@ -114,6 +114,7 @@ fn add_channel<T: Encode>(w: &mut Writer, topic: &str) -> Result<u16> {
 struct Rows<'a> {
     a: &'a Analysis,
     open_loop: &'a [Vec<f64>; JOINT_COUNT],
+    k_step: &'a [Vec<f64>; JOINT_COUNT],
     next: usize,
     window: usize,
 }
@@ -123,6 +124,7 @@ impl<'a> Rows<'a> {
         Ok(Self {
             a,
             open_loop: a.open_loop_whole()?,
+            k_step: a.horizon_columns()?,
             next: 0,
             window: 0,
         })
@@ -138,7 +140,7 @@ impl<'a> Rows<'a> {
             (0..JOINT_COUNT).map(|j| v[j][k]).collect()
         };
         let measured = per_joint(&a.measured_q_rad);
-        let predicted = per_joint(&a.horizon_q_rad);
+        let predicted = per_joint(self.k_step);
         let open_loop = per_joint(self.open_loop);
         let diff =
             |p: &[f64]| -> Vec<f64> { p.iter().zip(&measured).map(|(p, m)| p - m).collect() };
@@ -229,7 +231,7 @@ impl Copier<'_> {
             return Ok(());
         }
         self.last_tf_row = Some(k);
-        let q: [f64; JOINT_COUNT] = std::array::from_fn(|j| self.rows.a.horizon_q_rad[j][k]);
+        let q: [f64; JOINT_COUNT] = std::array::from_fn(|j| self.rows.k_step[j][k]);
         let tf = predicted_transforms(&self.rows.a.model.params, log_time, &q);
         let seq = self.summary.predicted_transforms as u32;
         self.write(self.tf_channel, seq, log_time, &tf)?;

@@ -16,6 +16,7 @@ pub struct ErrorStats {
 }
 
 impl ErrorStats {
+    #[cfg(test)]
     fn from_errors(errors: impl Iterator<Item = f64>) -> Self {
         let mut acc = Accumulator::default();
         errors.for_each(|e| acc.push(e));
@@ -25,7 +26,7 @@ impl ErrorStats {
 
 /// [`ErrorStats`] summed one error at a time (in order, so a series gives the same sums however
 /// it is fed): several series in one pass over the ticks, none of them stored.
-#[derive(Default)]
+#[derive(Debug, Default)]
 struct Accumulator {
     sum_sq: f64,
     max: f64,
@@ -78,54 +79,78 @@ pub struct Metrics {
 const LINK_END_PARTS: usize = 4;
 
 /// Errors of `predicted` against `measured` (per joint, one value per tick), with the link ends
-/// from `model`'s kinematics.
+/// from `model`'s kinematics: [`MetricsSums`] of one part, the whole series.
+#[cfg(test)]
 pub fn compute<M: LegModel + Sync>(
     model: &M,
     measured: [&[f64]; JOINT_COUNT],
     predicted: [&[f64]; JOINT_COUNT],
 ) -> Metrics {
-    let n = measured[0].len();
-    let joint_rad = std::array::from_fn(|j| {
-        ErrorStats::from_errors((0..n).map(|k| predicted[j][k] - measured[j][k]))
-    });
-    // The link ends (two forward kinematics per tick) in LINK_END_PARTS fixed parts of the
-    // ticks, side by side, their sums added in part order: the same figures on any number of
-    // cores.
-    let part_ticks = n.div_ceil(LINK_END_PARTS).max(1);
-    let parts: Vec<[Accumulator; 3]> = (0..n)
-        .step_by(part_ticks)
-        .collect::<Vec<_>>()
-        .into_par_iter()
-        .map(|start| {
-            let mut distances: [Accumulator; 3] = Default::default();
-            for k in start..(start + part_ticks).min(n) {
-                let qm = Vector3::from_fn(|j, _| measured[j][k]);
-                let qp = Vector3::from_fn(|j, _| predicted[j][k]);
-                // The prediction is near the measurement: its trig is moved from the
-                // measurement's (`JointAngles::moved_to`, within an ulp of libm's; a prediction
-                // more than 1/16 rad off gets libm's).
-                let measured_angles = JointAngles::new(qm);
-                let (om, op) = (
-                    model.link_ends_at(&measured_angles),
-                    model.link_ends_at(&measured_angles.moved_to(qp)),
-                );
-                for (i, d) in distances.iter_mut().enumerate() {
-                    d.push((op[i + 1] - om[i + 1]).norm());
-                }
-            }
-            distances
-        })
-        .collect();
-    let link_end_m = std::array::from_fn(|i| {
-        let mut total = Accumulator::default();
-        for part in &parts {
-            total.merge(&part[i]);
+    let mut sums = MetricsSums::default();
+    sums.add(model, measured, predicted);
+    sums.finish()
+}
+
+/// [`Metrics`] summed part by part in tick order (each part's errors, none of them stored).
+#[derive(Default)]
+pub struct MetricsSums {
+    joint_rad: [Accumulator; JOINT_COUNT],
+    link_end_m: [Accumulator; 3],
+}
+
+impl MetricsSums {
+    /// Sums the errors of the ticks of one part (after the parts before it): `predicted`
+    /// against `measured`, one value per tick of the part in each.
+    pub fn add<M: LegModel + Sync>(
+        &mut self,
+        model: &M,
+        measured: [&[f64]; JOINT_COUNT],
+        predicted: [&[f64]; JOINT_COUNT],
+    ) {
+        let n = measured[0].len();
+        for (j, sums) in self.joint_rad.iter_mut().enumerate() {
+            (0..n).for_each(|k| sums.push(predicted[j][k] - measured[j][k]));
         }
-        total.finish()
-    });
-    Metrics {
-        joint_rad,
-        link_end_m,
+        // The link ends (two forward kinematics per tick) in LINK_END_PARTS fixed parts of the
+        // ticks, side by side, their sums added in part order: the same figures on any number
+        // of cores.
+        let part_ticks = n.div_ceil(LINK_END_PARTS).max(1);
+        let parts: Vec<[Accumulator; 3]> = (0..n)
+            .step_by(part_ticks)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|start| {
+                let mut distances: [Accumulator; 3] = Default::default();
+                for k in start..(start + part_ticks).min(n) {
+                    let qm = Vector3::from_fn(|j, _| measured[j][k]);
+                    let qp = Vector3::from_fn(|j, _| predicted[j][k]);
+                    // The prediction is near the measurement: its trig is moved from the
+                    // measurement's (`JointAngles::moved_to`, within an ulp of libm's; a
+                    // prediction more than 1/16 rad off gets libm's).
+                    let measured_angles = JointAngles::new(qm);
+                    let (om, op) = (
+                        model.link_ends_at(&measured_angles),
+                        model.link_ends_at(&measured_angles.moved_to(qp)),
+                    );
+                    for (i, d) in distances.iter_mut().enumerate() {
+                        d.push((op[i + 1] - om[i + 1]).norm());
+                    }
+                }
+                distances
+            })
+            .collect();
+        for part in &parts {
+            for (total, d) in self.link_end_m.iter_mut().zip(part) {
+                total.merge(d);
+            }
+        }
+    }
+
+    pub fn finish(&self) -> Metrics {
+        Metrics {
+            joint_rad: self.joint_rad.each_ref().map(Accumulator::finish),
+            link_end_m: self.link_end_m.each_ref().map(Accumulator::finish),
+        }
     }
 }
 
@@ -153,26 +178,65 @@ pub struct OpenLoopSpan {
 
 impl OpenLoopSpan {
     /// From the errors (predicted − measured) at `times_secs` (from the run's start).
+    #[cfg(test)]
     pub fn new(times_secs: &[f64], errors: impl Iterator<Item = f64>, threshold_rad: f64) -> Self {
-        let t0 = times_secs.first().copied().unwrap_or(0.0);
-        let mut within = Accumulator::default();
-        let mut exceeded_at = None;
-        for (k, e) in errors.enumerate() {
-            if exceeds(e, threshold_rad) {
-                exceeded_at = Some(k);
+        let mut sums = SpanSums::new(threshold_rad);
+        for (&t, e) in times_secs.iter().zip(errors) {
+            sums.push(t, e);
+            if sums.exceeded() {
                 break;
             }
-            within.push(e);
         }
-        let stats = within.finish();
-        let within_secs = match exceeded_at {
-            Some(k) => times_secs[k] - t0,
-            None => times_secs.last().map_or(0.0, |t| t - t0),
-        };
+        sums.finish()
+    }
+}
+
+/// An [`OpenLoopSpan`] summed as the prediction comes, tick by tick: the errors up to the first
+/// exceedance, none of them stored.
+#[derive(Debug, Default)]
+pub struct SpanSums {
+    threshold_rad: f64,
+    /// The run's first time and the last one pushed, s.
+    times_secs: Option<(f64, f64)>,
+    within: Accumulator,
+    exceeded_at_secs: Option<f64>,
+}
+
+impl SpanSums {
+    pub fn new(threshold_rad: f64) -> Self {
         Self {
             threshold_rad,
-            within_secs,
-            exceeded: exceeded_at.is_some(),
+            ..Default::default()
+        }
+    }
+
+    /// The error (predicted − measured) at the next tick, at `t_secs`; nothing after the first
+    /// exceedance counts.
+    pub fn push(&mut self, t_secs: f64, error_rad: f64) {
+        if self.exceeded() {
+            return;
+        }
+        let t0 = self.times_secs.map_or(t_secs, |(t0, _)| t0);
+        self.times_secs = Some((t0, t_secs));
+        if exceeds(error_rad, self.threshold_rad) {
+            self.exceeded_at_secs = Some(t_secs);
+        } else {
+            self.within.push(error_rad);
+        }
+    }
+
+    /// Whether an error has passed the threshold: the span is known.
+    pub fn exceeded(&self) -> bool {
+        self.exceeded_at_secs.is_some()
+    }
+
+    pub fn finish(&self) -> OpenLoopSpan {
+        let stats = self.within.finish();
+        let (t0, last) = self.times_secs.unwrap_or((0.0, 0.0));
+        OpenLoopSpan {
+            threshold_rad: self.threshold_rad,
+            within_secs: self.exceeded_at_secs.unwrap_or(last) - t0,
+            exceeded: self.exceeded(),
             rmse_rad: stats.rmse,
             max_rad: stats.max,
             samples: stats.samples,
@@ -181,13 +245,14 @@ impl OpenLoopSpan {
 }
 
 /// Whether an open-loop error ends the span: past the threshold, or NaN (a diverged
-/// prediction). The one rule of [`OpenLoopSpan::new`] and [`SpanWatch`].
+/// prediction). The one rule of [`SpanSums`].
 fn exceeds(error_rad: f64, threshold_rad: f64) -> bool {
     !(error_rad.abs() <= threshold_rad)
 }
 
 /// Per joint, the open-loop span of `predicted` against `measured`, over the ticks predicted
-/// (`predicted` may stop before the recording does: see [`SpanWatch`]).
+/// (`predicted` may stop before the recording does, once every joint's span is known).
+#[cfg(test)]
 pub fn open_loop_spans(
     times_secs: &[f64],
     measured: [&[f64]; JOINT_COUNT],
@@ -202,47 +267,6 @@ pub fn open_loop_spans(
             threshold_rad,
         )
     })
-}
-
-/// Watches an open-loop prediction as it grows: once every joint's error has passed the
-/// threshold somewhere, every [`OpenLoopSpan`] is known, and predicting on changes none of them.
-/// Each call looks only at the ticks added since the last one.
-#[derive(Debug, Clone)]
-pub struct SpanWatch {
-    threshold_rad: f64,
-    /// Per joint, the ticks looked at so far, and whether one of them passed the threshold.
-    scanned: [usize; JOINT_COUNT],
-    passed: [bool; JOINT_COUNT],
-}
-
-impl SpanWatch {
-    pub fn new(threshold_rad: f64) -> Self {
-        Self {
-            threshold_rad,
-            scanned: [0; JOINT_COUNT],
-            passed: [false; JOINT_COUNT],
-        }
-    }
-
-    /// Whether every joint of `predicted` (a prefix of the prediction, growing between calls)
-    /// has passed the threshold against `measured`.
-    pub fn every_joint_passed(
-        &mut self,
-        measured: [&[f64]; JOINT_COUNT],
-        predicted: [&[f64]; JOINT_COUNT],
-    ) -> bool {
-        for j in 0..JOINT_COUNT {
-            if !self.passed[j] {
-                let from = self.scanned[j];
-                self.passed[j] = predicted[j][from..]
-                    .iter()
-                    .zip(&measured[j][from..])
-                    .any(|(p, m)| exceeds(p - m, self.threshold_rad));
-                self.scanned[j] = predicted[j].len();
-            }
-        }
-        self.passed.iter().all(|&p| p)
-    }
 }
 
 #[cfg(test)]
@@ -276,24 +300,30 @@ mod tests {
     }
 
     #[test]
-    fn the_watch_tells_when_every_joint_has_passed_as_the_prediction_grows() {
-        let measured = [0.0; 6];
-        let (calm, off) = ([0.0; 6], [0.0, 0.0, 0.2, 0.0, 0.0, 0.0]);
-        let late = [0.0, 0.0, 0.0, 0.0, f64::NAN, 0.0];
-        let mut watch = SpanWatch::new(0.1);
-        let m = [&measured[..], &measured[..], &measured[..]];
-        // After 2 ticks nothing passed; after 4, joints 0 and 1 (at tick 2) but not 2.
-        assert!(!watch.every_joint_passed(m, [&off[..2], &off[..2], &late[..2]]));
-        assert!(!watch.every_joint_passed(m, [&off[..4], &off[..4], &late[..4]]));
-        // The NaN at tick 4 counts, as it does for the span.
-        assert!(watch.every_joint_passed(m, [&off[..5], &off[..5], &late[..5]]));
-        let mut never = SpanWatch::new(0.1);
-        assert!(!never.every_joint_passed(m, [&calm[..], &off[..], &off[..]]));
-        // The spans over a prefix that far are the spans over the whole prediction.
+    fn the_span_summed_tick_by_tick_is_known_at_its_first_exceedance() {
         let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
-        let whole = open_loop_spans(&t, m, [&off, &off, &late], 0.1);
-        let prefix = open_loop_spans(&t, m, [&off[..5], &off[..5], &late[..5]], 0.1);
-        assert_eq!(whole, prefix);
+        let late = [0.0, 0.01, 0.0, -0.02, f64::NAN, 0.0];
+        let mut sums = SpanSums::new(0.1);
+        for k in 0..4 {
+            sums.push(t[k], late[k]);
+            assert!(!sums.exceeded(), "tick {k}");
+        }
+        // The NaN at tick 4 ends it, as it ends the span; what comes after does not count.
+        sums.push(t[4], late[4]);
+        assert!(sums.exceeded());
+        sums.push(t[5], 0.5);
+        let span = sums.finish();
+        assert_eq!(span, OpenLoopSpan::new(&t, late.into_iter(), 0.1));
+        assert_eq!((span.within_secs, span.samples), (4.0, 4));
+        // Never exceeded: the span runs to the last tick pushed.
+        let mut calm = SpanSums::new(0.1);
+        for &ti in &t[..3] {
+            calm.push(ti, 0.05);
+        }
+        assert_eq!(
+            (calm.finish().within_secs, calm.finish().exceeded),
+            (2.0, false)
+        );
     }
 
     #[test]

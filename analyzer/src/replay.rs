@@ -43,7 +43,18 @@ pub struct ReplayInput<'a> {
     pub measured_q_rad: [&'a [f64]; JOINT_COUNT],
 }
 
-impl ReplayInput<'_> {
+impl<'a> ReplayInput<'a> {
+    /// The ticks `range` alone (their times unchanged): a part of the recording, indexed from
+    /// its first tick.
+    pub fn part(&self, range: std::ops::Range<usize>) -> ReplayInput<'a> {
+        ReplayInput {
+            hold_times_secs: &self.hold_times_secs[range.clone()],
+            duty: self.duty.map(|d| &d[range.clone()]),
+            sample_times_secs: self.sample_times_secs.map(|s| &s[range.clone()]),
+            measured_q_rad: self.measured_q_rad.map(|q| &q[range.clone()]),
+        }
+    }
+
     fn len(&self) -> usize {
         self.hold_times_secs.len()
     }
@@ -99,26 +110,64 @@ pub fn replay_warm<M: LegModel + Sync>(
     warm: Option<&WarmStart>,
 ) -> (Prediction, WarmStart) {
     let n = input.len();
-    let options = &substepped(plant, options);
     let window_starts = window_starts(input.hold_times_secs, options.horizon_secs);
     let warm = warm.filter(|w| w.windows.len() == window_starts.len());
+    let (q_rad, fits) = predict_windows(plant, input, options, &window_starts, n, warm);
+    let caches = fits.into_iter().map(|f| f.0).collect();
+    (
+        Prediction {
+            q_rad,
+            window_starts,
+        },
+        WarmStart { windows: caches },
+    )
+}
+
+/// The windows starting at `starts` (ticks of `input`, ascending), each predicted up to the
+/// next start and the last up to `end`: the columns of ticks `starts[0]..end`. A window reads
+/// only its own ticks, and before its start the duties still acting at it (a delayed one): on
+/// a view of the recording that holds those, it is predicted exactly as on the whole
+/// (`analysis::tests::the_analysis_pushed_in_blocks_is_the_analysis_of_the_whole`).
+pub fn replay_windows<M: LegModel + Sync>(
+    plant: &Plant<M>,
+    input: &ReplayInput<'_>,
+    options: &ReplayOptions,
+    starts: &[usize],
+    end: usize,
+) -> [Vec<f64>; JOINT_COUNT] {
+    predict_windows(plant, input, options, starts, end, None).0
+}
+
+/// Each fit's cache and its simulations (all, and carrying the Jacobian).
+type WindowFit = (Option<StateFitCache>, usize, usize);
+
+fn predict_windows<M: LegModel + Sync>(
+    plant: &Plant<M>,
+    input: &ReplayInput<'_>,
+    options: &ReplayOptions,
+    starts: &[usize],
+    end: usize,
+    warm: Option<&WarmStart>,
+) -> ([Vec<f64>; JOINT_COUNT], Vec<WindowFit>) {
+    let options = &substepped(plant, options);
     let context = Context {
         plant,
         input,
         options,
     };
+    let first = starts.first().copied().unwrap_or(end);
     // Each window is predicted on its own (rayon spreads them over the cores), straight into its
     // part of the output columns: no per-window columns to concatenate (an hour at 1 kHz would
     // hold a second copy of ~86 MB per run for the length of the concatenation).
-    let mut q_rad: [Vec<f64>; JOINT_COUNT] = std::array::from_fn(|_| vec![0.0; n]);
+    let mut q_rad: [Vec<f64>; JOINT_COUNT] = std::array::from_fn(|_| vec![0.0; end - first]);
     let mut parts: Vec<(usize, usize, [&mut [f64]; JOINT_COUNT])> =
-        Vec::with_capacity(window_starts.len());
+        Vec::with_capacity(starts.len());
     {
         let [q0, q1, q2] = &mut q_rad;
         let mut rest: [&mut [f64]; JOINT_COUNT] =
             [q0.as_mut_slice(), q1.as_mut_slice(), q2.as_mut_slice()];
-        for (w, &s) in window_starts.iter().enumerate() {
-            let e = window_starts.get(w + 1).copied().unwrap_or(n);
+        for (w, &s) in starts.iter().enumerate() {
+            let e = starts.get(w + 1).copied().unwrap_or(end);
             let split = rest.map(|column| column.split_at_mut(e - s));
             let [(a0, b0), (a1, b1), (a2, b2)] = split;
             parts.push((w, s, [a0, a1, a2]));
@@ -126,7 +175,7 @@ pub fn replay_warm<M: LegModel + Sync>(
         }
     }
     // In window order (rayon's collect keeps it).
-    let fits: Vec<(Option<StateFitCache>, usize, usize)> = parts
+    let fits: Vec<WindowFit> = parts
         .into_par_iter()
         .map(|(w, s, mut out)| {
             let e = s + out[0].len();
@@ -147,61 +196,111 @@ pub fn replay_warm<M: LegModel + Sync>(
         fits.iter().map(|f| f.1).sum::<usize>(),
         fits.iter().map(|f| f.2).sum::<usize>()
     );
-    let caches = fits.into_iter().map(|f| f.0).collect();
-    (
-        Prediction {
-            q_rad,
-            window_starts,
-        },
-        WarmStart { windows: caches },
-    )
+    (q_rad, fits)
 }
 
-/// The open-loop prediction (one run from the measured state at tick 0), stopped early when
-/// asked: it runs to each multiple of [`OPEN_LOOP_BLOCK_TICKS`] ticks and there stops if
-/// `done(predicted)` holds for the ticks predicted so far. The columns then end there (at the
-/// recording's end when `done` never holds). Tick for tick they are [`replay`]'s open loop: a
-/// [`Predictor`] stopped and run on gives exactly what one run gives.
-pub fn open_loop_until<M: LegModel>(
-    plant: &Plant<M>,
-    input: &ReplayInput<'_>,
-    options: &ReplayOptions,
-    mut done: impl FnMut([&[f64]; JOINT_COUNT]) -> bool,
-) -> Prediction {
-    let n = input.len();
-    let options = &ReplayOptions {
-        horizon_secs: None,
-        ..substepped(plant, options)
-    };
-    let mut q_rad: [Vec<f64>; JOINT_COUNT] = Default::default();
-    fn push(q_rad: &mut [Vec<f64>; JOINT_COUNT], q: Vector3<f64>) {
-        for j in 0..JOINT_COUNT {
-            q_rad[j].push(q[j]);
-        }
-    }
-    if n > 0 {
+/// The open-loop prediction (one run from the measured state at tick 0) between two parts of
+/// the recording: where it stands, in ticks of the recording, so that run on part by part
+/// ([`OpenLoop::run_to`]) it gives, tick for tick, what [`replay`]'s one run gives.
+#[derive(Debug, Clone)]
+pub struct OpenLoop {
+    /// The next tick to emit.
+    k: usize,
+    /// The state at t_k.
+    x: State,
+    /// The state at the previous tick and its time.
+    prev: Option<(State, f64)>,
+    /// The next tick whose duty has not arrived.
+    next_duty: usize,
+}
+
+impl OpenLoop {
+    /// Starts from the state fitted at the recording's first tick, on `input`, the recording's
+    /// first part (from tick 0, holding the state fit's ticks and one more, or the whole
+    /// recording); the fit's simulation gives the first ticks, to `emit(k, q)`.
+    pub fn start<M: LegModel>(
+        plant: &Plant<M>,
+        input: &ReplayInput<'_>,
+        options: &ReplayOptions,
+        mut emit: impl FnMut(usize, Vector3<f64>),
+    ) -> OpenLoop {
+        let options = &open_loop_options(plant, options);
         let context = Context {
             plant,
             input,
             options,
         };
-        let (mut predictor, _) =
-            start_window(context, (0, n), None, &mut |_, q| push(&mut q_rad, q));
-        while predictor.k < n {
-            let e = ((predictor.k / OPEN_LOOP_BLOCK_TICKS + 1) * OPEN_LOOP_BLOCK_TICKS).min(n);
-            predictor.run_to(e, |_, q| push(&mut q_rad, q));
-            if e < n && done(std::array::from_fn(|j| q_rad[j].as_slice())) {
-                break;
-            }
-        }
+        let (predictor, _) = start_window(context, (0, input.len()), None, &mut emit);
+        Self::paused(&predictor, 0)
     }
-    Prediction {
-        q_rad,
-        window_starts: vec![0],
+
+    /// The next tick it predicts.
+    pub fn next_tick(&self) -> usize {
+        self.k
+    }
+
+    /// The first tick a part given to [`OpenLoop::run_to`] must hold: the one whose duty acts
+    /// now (a delayed duty), or the next tick.
+    pub fn first_tick_read(&self) -> usize {
+        self.next_duty.saturating_sub(1).min(self.k)
+    }
+
+    /// Predicts on up to tick `end` (exclusive) on `input`, the recording's ticks from `base` on
+    /// (from [`OpenLoop::first_tick_read`] at most, to the tick after `end` when there is one),
+    /// calling `emit(k, q)` with the recording's tick k.
+    pub fn run_to<M: LegModel>(
+        &mut self,
+        plant: &Plant<M>,
+        (input, base): (&ReplayInput<'_>, usize),
+        options: &ReplayOptions,
+        end: usize,
+        mut emit: impl FnMut(usize, Vector3<f64>),
+    ) {
+        assert!(
+            base <= self.first_tick_read(),
+            "the part from tick {base} misses tick {}",
+            self.first_tick_read()
+        );
+        let options = &open_loop_options(plant, options);
+        let context = Context {
+            plant,
+            input,
+            options,
+        };
+        let mut predictor = Predictor {
+            context,
+            k: self.k - base,
+            x: self.x,
+            prev: self.prev,
+            arrivals: Arrivals {
+                next: self.next_duty - base,
+            },
+            duties: Vec::with_capacity(4),
+            tangent: None,
+        };
+        predictor.run_to(end - base, |k, q| emit(base + k, q));
+        *self = Self::paused(&predictor, base);
+    }
+
+    fn paused<M>(predictor: &Predictor<'_, M>, base: usize) -> OpenLoop {
+        OpenLoop {
+            k: base + predictor.k,
+            x: predictor.x,
+            prev: predictor.prev,
+            next_duty: base + predictor.arrivals.next,
+        }
     }
 }
 
-/// How many ticks [`open_loop_until`] predicts between two questions (a second at 1 kHz).
+fn open_loop_options<M: LegModel>(plant: &Plant<M>, options: &ReplayOptions) -> ReplayOptions {
+    ReplayOptions {
+        horizon_secs: None,
+        ..substepped(plant, options)
+    }
+}
+
+/// How many ticks the analysis's open loop predicts between two looks at whether it has spun off
+/// (a second at 1 kHz).
 pub const OPEN_LOOP_BLOCK_TICKS: usize = 1000;
 
 /// `options` with the RK4 step a stick-slip joint asks for (T_s/4: stable is not accurate
@@ -640,32 +739,35 @@ mod tests {
     }
 
     #[test]
-    fn the_open_loop_stopped_when_asked_is_the_whole_open_loop_up_to_there() {
+    fn the_open_loop_run_part_by_part_is_the_whole_open_loop() {
         let (times, duty, q) = synthetic(3500, 0.002, Vector3::new(0.5, -1.0, 2.0));
         let input = sampled_at_the_ticks(&times, &duty, &q);
-        let options = ReplayOptions {
-            delay_secs: 0.0,
-            horizon_secs: None,
-            state_fit_secs: 0.05,
-            max_step_secs: 0.008,
-        };
-        let whole = replay(&plant(), &input, &options);
-        let mut asked = Vec::new();
-        let stopped = open_loop_until(&plant(), &input, &options, |predicted| {
-            asked.push(predicted[0].len());
-            predicted[0].len() >= 2 * OPEN_LOOP_BLOCK_TICKS
-        });
-        // Asked after each block, stopped after the second; to the bit the whole run's ticks.
-        assert_eq!(asked, [OPEN_LOOP_BLOCK_TICKS, 2 * OPEN_LOOP_BLOCK_TICKS]);
-        for j in 0..JOINT_COUNT {
-            assert_eq!(
-                stopped.q_rad[j],
-                whole.q_rad[j][..2 * OPEN_LOOP_BLOCK_TICKS]
-            );
+        for delay_secs in [0.0, 0.005] {
+            let options = ReplayOptions {
+                delay_secs,
+                horizon_secs: None,
+                state_fit_secs: 0.05,
+                max_step_secs: 0.008,
+            };
+            let whole = replay(&plant(), &input, &options);
+            let mut q_rad: [Vec<f64>; JOINT_COUNT] = Default::default();
+            let mut push = |k: usize, q: Vector3<f64>| {
+                assert_eq!(k, q_rad[0].len());
+                for j in 0..JOINT_COUNT {
+                    q_rad[j].push(q[j]);
+                }
+            };
+            // The first part, then parts that start as late as they may, each ending one tick
+            // past what it predicts.
+            let mut run = OpenLoop::start(&plant(), &input.part(0..400), &options, &mut push);
+            for end in [1000, 1001, 2777, 3500] {
+                let base = run.first_tick_read();
+                let part = input.part(base..(end + 1).min(input.len()));
+                run.run_to(&plant(), (&part, base), &options, end, &mut push);
+                assert_eq!(run.next_tick(), end);
+            }
+            assert_eq!(q_rad, whole.q_rad, "delay {delay_secs}");
         }
-        // Never done: the whole recording, not asked after the last block.
-        let never = open_loop_until(&plant(), &input, &options, |_| false);
-        assert_eq!(never.q_rad, whole.q_rad);
     }
 
     #[test]

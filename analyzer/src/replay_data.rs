@@ -7,7 +7,7 @@
 use anyhow::{Context, Result};
 use minibot_log::{
     CalibrationRecord, JOINT_COUNT, META_CALIBRATION, META_RECORDER, RecorderRecord, Recording,
-    sampled_angles_rad,
+    Ticks, sampled_angles_rad_after,
 };
 
 use rayon::prelude::*;
@@ -40,81 +40,25 @@ pub struct ReplayData {
 impl ReplayData {
     /// Reads what the replay needs from a recording that passed `require_joints`.
     pub fn from_recording(rec: &Recording) -> Result<ReplayData> {
-        let (recorder, calibration) = records(rec)?;
-        let ticks = &rec.ticks;
-        // Holds start at each tick's log time; each joint's angle is compared at its own sample
-        // time (the kernel time of its last edge, or the read when no edge came).
-        let t0 = ticks.log_time_nanos[0];
-        Ok(ReplayData {
-            hold_times_secs: secs(&ticks.log_time_nanos, t0),
-            sample_times_secs: std::array::from_fn(|j| secs(&ticks.sample_time_nanos[j], t0)),
-            duty: ticks.duty.clone(),
-            measured_q_rad: std::array::from_fn(|j| {
-                sampled_angles_rad(
-                    &ticks.counts[j],
-                    |k| ticks.sample_time_nanos[j][k] != ticks.log_time_nanos[k],
-                    calibration.joints[j].counts_per_rad,
-                )
-            }),
-            loop_rate_hz: recorder.loop_rate_hz,
-            count_rad: calibration
-                .joints
-                .each_ref()
-                .map(|c| 1.0 / c.counts_per_rad),
-            joint_names: calibration.joints.map(|c| c.name),
-        })
-    }
-
-    /// As [`ReplayData::from_recording`], taking the tick columns out of `rec`: each is dropped
-    /// once converted, so the ticks and the replay data are never held whole side by side (an
-    /// hour at 1 kHz: ~270 MB less at the peak). The joints are converted side by side (two
-    /// cores: 0.12 → 0.08 s on the hour, the same peak). Returns the log times beside it;
-    /// `rec.ticks` is left empty.
-    pub fn take_from(rec: &mut Recording) -> Result<(ReplayData, Vec<i64>)> {
-        let (recorder, calibration) = records(rec)?;
-        let mut ticks = std::mem::take(&mut rec.ticks);
-        let t0 = ticks.log_time_nanos[0];
-        let counts = std::mem::take(&mut ticks.counts);
-        let sample_nanos = std::mem::take(&mut ticks.sample_time_nanos);
-        let duty = std::mem::take(&mut ticks.duty);
-        let log_time_nanos = std::mem::take(&mut ticks.log_time_nanos);
-        drop(ticks);
-        let counts_per_rad = calibration.joints.each_ref().map(|c| c.counts_per_rad);
-        // Joint by joint, side by side: the angles (whether an edge came in a tick is in the
-        // sample times) and the sample times, each joint's columns dropped once converted.
-        let log = &log_time_nanos;
-        let joints: Vec<(Vec<f64>, Vec<f64>)> = counts
-            .into_iter()
-            .zip(sample_nanos)
-            .zip(counts_per_rad)
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|((counts, sample), counts_per_rad)| {
-                let q = sampled_angles_rad(&counts, |k| sample[k] != log[k], counts_per_rad);
-                (q, secs(&sample, t0))
-            })
-            .collect();
-        let hold_times_secs = secs(&log_time_nanos, t0);
-        let (measured_q_rad, sample_times_secs): (Vec<_>, Vec<_>) = joints.into_iter().unzip();
-        let to_array = |v: Vec<Vec<f64>>| -> [Vec<f64>; JOINT_COUNT] {
-            v.try_into().expect("one column per joint")
-        };
-        let (measured_q_rad, sample_times_secs) =
-            (to_array(measured_q_rad), to_array(sample_times_secs));
-        let data = ReplayData {
-            hold_times_secs,
-            sample_times_secs,
-            duty,
-            measured_q_rad,
-            loop_rate_hz: recorder.loop_rate_hz,
-            count_rad: counts_per_rad.map(|c| 1.0 / c),
-            joint_names: calibration.joints.map(|c| c.name),
-        };
-        Ok((data, log_time_nanos))
+        Ok(TickConverter::new(rec)?.convert(rec.ticks.clone()).0)
     }
 
     pub fn len(&self) -> usize {
         self.hold_times_secs.len()
+    }
+
+    /// Replay data of no ticks, with this one's loop rate, counts and joint names.
+    #[cfg(test)]
+    pub fn empty_like(&self) -> ReplayData {
+        ReplayData {
+            hold_times_secs: Vec::new(),
+            sample_times_secs: Default::default(),
+            duty: Default::default(),
+            measured_q_rad: Default::default(),
+            loop_rate_hz: self.loop_rate_hz,
+            count_rad: self.count_rad,
+            joint_names: self.joint_names.clone(),
+        }
     }
 
     /// The ticks `range` alone (times stay measured from the recording's first sample): the
@@ -159,6 +103,90 @@ impl ReplayData {
             duty: std::array::from_fn(|j| self.duty[j].as_slice()),
             sample_times_secs: std::array::from_fn(|j| self.sample_times_secs[j].as_slice()),
             measured_q_rad: std::array::from_fn(|j| self.measured_q_rad[j].as_slice()),
+        }
+    }
+}
+
+/// Converts a recording's ticks into replay data block by block, as they are read
+/// (`Recording::open_in_blocks`): the blocks' replay data, one after the other, are the replay
+/// data of the whole recording.
+pub struct TickConverter {
+    loop_rate_hz: f64,
+    counts_per_rad: [f64; JOINT_COUNT],
+    joint_names: [String; JOINT_COUNT],
+    /// The first tick's log time, ns: times are measured from there.
+    t0_nanos: Option<i64>,
+    /// Each joint's count at the last tick converted (whether the next one moved).
+    last_counts: [Option<i64>; JOINT_COUNT],
+}
+
+impl TickConverter {
+    /// For the ticks of `rec`, which passed `require_joints`.
+    pub fn new(rec: &Recording) -> Result<TickConverter> {
+        let (recorder, calibration) = records(rec)?;
+        Ok(TickConverter {
+            loop_rate_hz: recorder.loop_rate_hz,
+            counts_per_rad: calibration.joints.each_ref().map(|c| c.counts_per_rad),
+            joint_names: calibration.joints.map(|c| c.name),
+            t0_nanos: None,
+            last_counts: [None; JOINT_COUNT],
+        })
+    }
+
+    /// The next block of ticks, converted (each column dropped once converted; the joints side
+    /// by side: two cores, 0.12 → 0.08 s on the hour), and its log times.
+    pub fn convert(&mut self, mut ticks: Ticks) -> (ReplayData, Vec<i64>) {
+        let Some(&first) = ticks.log_time_nanos.first() else {
+            return (self.empty(), Vec::new());
+        };
+        let t0 = *self.t0_nanos.get_or_insert(first);
+        let counts = std::mem::take(&mut ticks.counts);
+        let sample_nanos = std::mem::take(&mut ticks.sample_time_nanos);
+        let duty = std::mem::take(&mut ticks.duty);
+        let log_time_nanos = std::mem::take(&mut ticks.log_time_nanos);
+        drop(ticks);
+        let previous = self.last_counts;
+        self.last_counts = std::array::from_fn(|j| counts[j].last().copied());
+        // Joint by joint, side by side: the angles (whether an edge came in a tick is in the
+        // sample times) and the sample times, each joint's columns dropped once converted.
+        let log = &log_time_nanos;
+        let joints: Vec<(Vec<f64>, Vec<f64>)> = counts
+            .into_iter()
+            .zip(sample_nanos)
+            .zip(self.counts_per_rad)
+            .zip(previous)
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|(((counts, sample), counts_per_rad), previous)| {
+                let edge_in_tick = |k: usize| sample[k] != log[k];
+                let q = sampled_angles_rad_after(previous, &counts, edge_in_tick, counts_per_rad);
+                (q, secs(&sample, t0))
+            })
+            .collect();
+        let (measured_q_rad, sample_times_secs): (Vec<_>, Vec<_>) = joints.into_iter().unzip();
+        let to_array = |v: Vec<Vec<f64>>| -> [Vec<f64>; JOINT_COUNT] {
+            v.try_into().expect("one column per joint")
+        };
+        let data = ReplayData {
+            hold_times_secs: secs(&log_time_nanos, t0),
+            sample_times_secs: to_array(sample_times_secs),
+            duty,
+            measured_q_rad: to_array(measured_q_rad),
+            ..self.empty()
+        };
+        (data, log_time_nanos)
+    }
+
+    /// Replay data of no ticks, with the recording's loop rate, counts and joint names.
+    pub fn empty(&self) -> ReplayData {
+        ReplayData {
+            hold_times_secs: Vec::new(),
+            sample_times_secs: Default::default(),
+            duty: Default::default(),
+            measured_q_rad: Default::default(),
+            loop_rate_hz: self.loop_rate_hz,
+            count_rad: self.counts_per_rad.map(|c| 1.0 / c),
+            joint_names: self.joint_names.clone(),
         }
     }
 }

@@ -15,10 +15,6 @@ pub fn describe_loss(rec: &Recording) -> Option<String> {
     if rec.loss.is_empty() {
         return None;
     }
-    let duration = |ticks: &[i64]| match (ticks.first(), ticks.last()) {
-        (Some(a), Some(b)) => (b - a) as f64 * 1e-9,
-        _ => 0.0,
-    };
     let mut parts = Vec::new();
     if let Some(at) = rec.loss.cut_off_at_byte() {
         parts.push(if at >= rec.file_bytes {
@@ -60,8 +56,9 @@ pub fn describe_loss(rec: &Recording) -> Option<String> {
         "{}: {}; recovered {} ticks ({:.3} s) up to the damage",
         rec.path.display(),
         parts.join("; "),
-        rec.ticks.len(),
-        duration(&rec.ticks.log_time_nanos)
+        rec.tick_count,
+        rec.tick_log_time_range_nanos
+            .map_or(0.0, |(a, b)| (b - a) as f64 * 1e-9)
     ))
 }
 
@@ -72,8 +69,7 @@ pub fn print_table(
     a: &Analysis,
     params_source: &str,
 ) -> Result<()> {
-    let n = a.time_secs.len();
-    let duration = a.time_secs.last().copied().unwrap_or(0.0);
+    let (n, duration) = (a.ticks, a.duration_secs);
     writeln!(
         out,
         "{}: {n} ticks over {duration:.3} s ({:.0} Hz){}",
@@ -332,8 +328,8 @@ pub fn print_json(
 ) -> Result<()> {
     let mut value = json!({
         "file": rec.path.display().to_string(),
-        "ticks": a.time_secs.len(),
-        "duration_s": a.time_secs.last().copied().unwrap_or(0.0),
+        "ticks": a.ticks,
+        "duration_s": a.duration_secs,
         "closed_cleanly": rec.closed_cleanly(),
         "data_loss": loss,
         "parameters": params_source,

@@ -167,8 +167,9 @@ pub fn joint_plots<'a>(
     a: &'a Analysis,
     nominal: Option<&'a Analysis>,
     j: usize,
-) -> Vec<JointPlot<'a>> {
+) -> Result<Vec<JointPlot<'a>>> {
     let measured = &a.measured_q_rad[j];
+    let predicted = &a.horizon_columns()?[j];
     let (predicted_name, error_name) = match nominal {
         Some(_) => ("fitted model", "fitted model"),
         None => ("k-step prediction", "k-step error"),
@@ -182,28 +183,29 @@ pub fn joint_plots<'a>(
         Line {
             name: predicted_name.into(),
             color: PREDICTED_RGB,
-            values: Values::F64(Cow::Borrowed(&a.horizon_q_rad[j])),
+            values: Values::F64(Cow::Borrowed(predicted)),
         },
     ];
     let mut error = vec![Line {
         name: error_name.into(),
         color: ERROR_RGB,
-        values: difference(&a.horizon_q_rad[j], measured),
+        values: difference(predicted, measured),
     }];
     if let Some(n) = nominal {
+        let nominal_predicted = &n.horizon_columns()?[j];
         angle.push(Line {
             name: "nominal model".into(),
             color: NOMINAL_RGB,
-            values: Values::F64(Cow::Borrowed(&n.horizon_q_rad[j])),
+            values: Values::F64(Cow::Borrowed(nominal_predicted)),
         });
         error.push(Line {
             name: "nominal model".into(),
             color: NOMINAL_RGB,
-            values: difference(&n.horizon_q_rad[j], measured),
+            values: difference(nominal_predicted, measured),
         });
     }
     let name = &a.joint_names[j];
-    vec![
+    Ok(vec![
         JointPlot {
             leaf: "angle",
             title: titled(&format!("{name}, rad"), &angle),
@@ -219,7 +221,7 @@ pub fn joint_plots<'a>(
             lines: error,
             range: ERROR_RANGE,
         },
-    ]
+    ])
 }
 
 /// The y range `policy` gives `lines`: [min, max] of the finite values, padded by 5 % of the
@@ -337,7 +339,7 @@ pub fn log_analysis(
     let stride = stride_for(n, MAX_PLOT_ROWS);
     let rows: Vec<usize> = (0..n).step_by(stride).collect();
     for j in 0..JOINT_COUNT {
-        for plot in joint_plots(a, nominal, j) {
+        for plot in joint_plots(a, nominal, j)? {
             let path = format!("{}/{}", joint_root(&a.joint_names[j]), plot.leaf);
             send_lines(rec, a, &path, &plot.lines, &rows, wall)?;
         }
@@ -449,7 +451,7 @@ fn log_leg(rec: &RecordingStream, a: &Analysis, options: &ViewerOptions) -> Resu
     };
     for (leaf, q, rgb) in [
         ("measured", &a.measured_q_rad, MEASURED_RGB),
-        ("predicted", &a.horizon_q_rad, PREDICTED_RGB),
+        ("predicted", a.horizon_columns()?, PREDICTED_RGB),
     ] {
         let path = format!("{LEG_ROOT}/{leaf}");
         rec.log_static(

@@ -54,7 +54,7 @@ pub use reader::{
     Recording, Scan, Ticks, scan_records,
 };
 pub use robot_description::*;
-pub use sampled_angle::sampled_angles_rad;
+pub use sampled_angle::{sampled_angles_rad, sampled_angles_rad_after};
 pub use topics::*;
 pub use urdf::{ATTACHMENT_URDF, ATTACHMENT_URDF_MEDIA_TYPE, leg_urdf, robot_urdf};
 pub use writer::{

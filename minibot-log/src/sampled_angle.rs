@@ -34,14 +34,29 @@ pub fn sampled_angles_rad(
     edge_in_tick: impl Fn(usize) -> bool,
     counts_per_rad: f64,
 ) -> Vec<f64> {
+    sampled_angles_rad_after(None, counts, edge_in_tick, counts_per_rad)
+}
+
+/// As [`sampled_angles_rad`] for ticks that follow one whose count was `previous` (a block of a
+/// recording read in blocks; `None` for the first tick of the recording).
+pub fn sampled_angles_rad_after(
+    previous: Option<i64>,
+    counts: &[i64],
+    edge_in_tick: impl Fn(usize) -> bool,
+    counts_per_rad: f64,
+) -> Vec<f64> {
     let half_count_rad = 0.5 / counts_per_rad.abs();
     counts
         .iter()
         .enumerate()
         .map(|(k, &c)| {
             let centre = c as f64 / counts_per_rad;
-            let moved = match k.checked_sub(1) {
-                Some(prev) if edge_in_tick(k) => centre - counts[prev] as f64 / counts_per_rad,
+            let before = match k.checked_sub(1) {
+                Some(prev) => Some(counts[prev]),
+                None => previous,
+            };
+            let moved = match before {
+                Some(before) if edge_in_tick(k) => centre - before as f64 / counts_per_rad,
                 _ => 0.0,
             };
             if moved > 0.0 {
@@ -141,5 +156,25 @@ mod tests {
         assert_eq!(q[2], q[3], "boundary 2 crossed up and down");
         assert_ne!(plain[2], plain[3], "the plain count differs by one there");
         assert_eq!(q[1], q[4], "boundary 1 crossed up and down");
+    }
+
+    #[test]
+    fn angles_converted_in_blocks_are_the_angles_converted_whole() {
+        let counts: Vec<i64> = (0..40).map(|k: i64| (k * 7 % 11) - (k / 3)).collect();
+        let edges: Vec<bool> = (0..40).map(|k| k % 3 != 1).collect();
+        let whole = sampled_angles_rad(&counts, |k| edges[k], 100.0);
+        for cut in [1, 13, 39] {
+            let mut blocks = sampled_angles_rad(&counts[..cut], |k| edges[k], 100.0);
+            blocks.extend(sampled_angles_rad_after(
+                Some(counts[cut - 1]),
+                &counts[cut..],
+                |k| edges[cut + k],
+                100.0,
+            ));
+            assert_eq!(blocks, whole, "cut at {cut}");
+        }
+        // An edge in the block's first tick is read against the count before it.
+        let after = sampled_angles_rad_after(Some(4), &[5], |_| true, 1.0);
+        assert_eq!(after, [4.5]);
     }
 }

@@ -7,18 +7,21 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use minibot_log::{
-    KEY_REALTIME_MINUS_MONOTONIC_NANOS, META_RECORDER, META_ROBOT, META_SIM_TRUTH, TOPIC_TF,
+    KEY_REALTIME_MINUS_MONOTONIC_NANOS, META_RECORDER, META_ROBOT, META_SIM_TRUTH, Recording,
+    TOPIC_TF,
 };
+
+mod analysed;
+
+use analysed::Analysed;
 
 use crate::Outcome;
 use crate::aligned_table;
-use crate::analysis::{self, AnalysisOptions, OpenLoopExtent};
+use crate::analysis::{AnalysisOptions, OpenLoopExtent};
 use crate::mcap_out;
-use crate::replay_data::ReplayData;
 use crate::report;
 use crate::viewer;
 use minibot_log::ModelParams;
-use minibot_log::{ReadOptions, Recording};
 
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
@@ -77,17 +80,6 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
     };
     super::check_prediction_window(args.horizon, args.state_fit)?;
     let progress = Progress::new();
-    progress.stage("read", &format!("reading {}", input.display()));
-    let mut rec = Recording::open_with(input, ReadOptions::analysis())?;
-    rec.require_joints()?;
-    let loss = report::describe_loss(&rec);
-    if let Some(why) = &loss {
-        eprintln!("warning: {why}");
-    }
-
-    let (params, source) = parameters(&rec, args)?;
-    let ticks = rec.ticks.len();
-    progress.stage("replay_data", "converting the ticks");
     let options = AnalysisOptions {
         horizon_secs: args.horizon,
         state_fit_secs: args.state_fit,
@@ -100,39 +92,17 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
         } else {
             OpenLoopExtent::SpansOnly
         },
+        // The viewer and the two per-tick files show every tick; the report needs only the
+        // figures (and is then read in blocks, its memory flat).
+        keep_columns: !args.no_rerun || args.export.is_some() || args.mcap_out.is_some(),
     };
-    // The tick columns become the replay's columns (and then the analysis's) without a copy:
-    // an hour at 1 kHz is ~270 MB of raw columns.
-    let (data, log_time_nanos) = ReplayData::take_from(&mut rec)?;
-    progress.stage(
-        "simulate_align_metrics",
-        &format!("simulating {ticks} ticks"),
-    );
-    // With other parameters than the nominal ones, the nominal model's errors go beside them.
-    let nominal = if args.params.is_some() || args.true_params {
-        let values = rec.metadata.get(META_ROBOT).with_context(|| {
-            format!(
-                "{} has no `{META_ROBOT}` metadata record",
-                rec.path.display()
-            )
-        })?;
-        let params = ModelParams::from_metadata(values, META_ROBOT)
-            .with_context(|| format!("in {}", rec.path.display()))?;
-        // Its open loop is reported (spans), never drawn or written.
-        let options = AnalysisOptions {
-            open_loop: OpenLoopExtent::SpansOnly,
-            ..options
-        };
-        Some(analysis::analyse(
-            data.clone(),
-            log_time_nanos.clone(),
-            &params,
-            options,
-        )?)
-    } else {
-        None
-    };
-    let a = analysis::analyse(data, log_time_nanos, &params, options)?;
+    let Analysed {
+        rec,
+        a,
+        nominal,
+        source,
+        loss,
+    } = analysed::read_and_analyse(input, args, options, &progress)?;
 
     progress.stage("report", "writing the report");
     if args.json {

@@ -192,11 +192,11 @@ fn leg_view(a: &Analysis) -> Node {
 }
 
 /// The layout of the analysis `a` (and of the nominal one beside it, with `--params`).
-fn layout(a: &Analysis, nominal: Option<&Analysis>) -> Node {
+fn layout(a: &Analysis, nominal: Option<&Analysis>) -> Result<Node> {
     use bpc::ContainerKind::{Horizontal, Tabs, Vertical};
     let mut rows: Vec<Node> = (0..JOINT_COUNT)
         .map(|j| {
-            let plots = joint_plots(a, nominal, j);
+            let plots = joint_plots(a, nominal, j)?;
             let shares = (plots.len() == 2).then(|| vec![0.55, 0.45]);
             let views = plots
                 .into_iter()
@@ -206,9 +206,9 @@ fn layout(a: &Analysis, nominal: Option<&Analysis>) -> Node {
                     plot(p.title, origin, Some(range), false)
                 })
                 .collect();
-            container(Horizontal, views, shares)
+            Ok(container(Horizontal, views, shares))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     rows.push(plot(
         "commanded duty".into(),
         DUTY_ROOT.into(),
@@ -237,7 +237,11 @@ fn layout(a: &Analysis, nominal: Option<&Analysis>) -> Node {
         None,
     );
     let right = container(Vertical, rows, Some(vec![1.0, 1.0, 1.0, 0.7]));
-    container(Horizontal, vec![left, right], Some(vec![0.36, 0.64]))
+    Ok(container(
+        Horizontal,
+        vec![left, right],
+        Some(vec![0.36, 0.64]),
+    ))
 }
 
 /// The blueprint messages for `application_id`.
@@ -252,7 +256,7 @@ fn messages(
         .memory()?;
     // The viewer identifies blueprint data by this timeline.
     stream.set_time_sequence("blueprint", 0);
-    let root = layout(a, nominal);
+    let root = layout(a, nominal)?;
     root.log(&stream)?;
     let Node::Container { id, .. } = &root else {
         unreachable!("the layout's root is a container")

@@ -29,6 +29,8 @@ fn tiny_analysis(n: usize) -> Analysis {
     );
     Analysis {
         joint_names: ["hip_roll".into(), "hip_pitch".into(), "knee".into()],
+        ticks: n,
+        duration_secs: (n.max(1) - 1) as f64 * 0.002,
         log_time_nanos: (0..n as i64)
             .map(|k| 5_000_000_000 + k * 2_000_000)
             .collect(),
@@ -36,7 +38,7 @@ fn tiny_analysis(n: usize) -> Analysis {
         duty: duty.map(|d| d.iter().map(|&x| x as f32).collect()),
         measured_q_rad: measured,
         open_loop_q_rad: Some(predicted.clone()),
-        horizon_q_rad: predicted,
+        horizon_q_rad: Some(predicted),
         horizon_window_starts: vec![0],
         open_loop_span,
         horizon: stats,
@@ -45,6 +47,7 @@ fn tiny_analysis(n: usize) -> Analysis {
             horizon_secs: 0.5,
             state_fit_secs: 0.05,
             open_loop: OpenLoopExtent::Whole,
+            keep_columns: true,
         },
         model,
     }
@@ -164,7 +167,7 @@ fn long_runs_are_thinned_to_the_plot_budget() {
 #[test]
 fn the_nominal_model_is_drawn_beside_the_fitted_one() {
     let a = tiny_analysis(10);
-    let plots = joint_plots(&a, Some(&a), 1);
+    let plots = joint_plots(&a, Some(&a), 1).unwrap();
     let names = |leaf: &str| -> Vec<String> {
         plots
             .iter()
@@ -180,7 +183,7 @@ fn the_nominal_model_is_drawn_beside_the_fitted_one() {
         ["measured", "fitted model", "nominal model"]
     );
     assert_eq!(names("error"), ["fitted model", "nominal model"]);
-    let plain = joint_plots(&a, None, 1);
+    let plain = joint_plots(&a, None, 1).unwrap();
     assert_eq!(plain[0].lines.len(), 2);
     assert_eq!(plain[1].lines.len(), 1);
 }

@@ -27,9 +27,17 @@ enum Kind {
     Other,
 }
 
-pub(crate) struct Collector<'a> {
+/// Takes the ticks read so far, as a block, whenever `rec.ticks` holds `block_ticks` of them
+/// (and the rest at the end): the reader then holds one block at a time.
+pub(crate) type BlockSink<'s> = (usize, &'s mut dyn FnMut(&Recording, super::Ticks));
+
+pub(crate) struct Collector<'a, 's> {
     pub rec: &'a mut Recording,
     pub options: ReadOptions,
+    blocks: Option<BlockSink<'s>>,
+    /// The last tick kept: its log time and sample times (the checks compare with it; it may
+    /// have left in a block).
+    last_tick: Option<(i64, [i64; JOINT_COUNT])>,
     schemas: BTreeMap<u16, (String, String)>,
     /// Channel id → (index in `rec.channels`, what its messages are).
     channels: BTreeMap<u16, (usize, Kind)>,
@@ -37,11 +45,17 @@ pub(crate) struct Collector<'a> {
     undeclared: BTreeMap<u16, u64>,
 }
 
-impl<'a> Collector<'a> {
-    pub fn new(rec: &'a mut Recording, options: ReadOptions) -> Collector<'a> {
+impl<'a, 's> Collector<'a, 's> {
+    pub fn new(
+        rec: &'a mut Recording,
+        options: ReadOptions,
+        blocks: Option<BlockSink<'s>>,
+    ) -> Collector<'a, 's> {
         Collector {
             rec,
             options,
+            blocks,
+            last_tick: None,
             schemas: BTreeMap::new(),
             channels: BTreeMap::new(),
             undeclared: BTreeMap::new(),
@@ -90,9 +104,15 @@ impl<'a> Collector<'a> {
                 });
                 match kind {
                     Kind::Joints => self.joint_message(at, t, &data),
-                    Kind::Loop => self.decoded(at, t, &data, TOPIC_LOOP, |r, m| {
-                        r.loop_diagnostics.push((t, m));
-                    }),
+                    // Decoded either way: a bad one is counted.
+                    Kind::Loop => {
+                        let keep = self.options.loop_diagnostics;
+                        self.decoded(at, t, &data, TOPIC_LOOP, |r, m| {
+                            if keep {
+                                r.loop_diagnostics.push((t, m));
+                            }
+                        })
+                    }
                     Kind::Tf if self.options.transforms => {
                         self.decoded(at, t, &data, TOPIC_TF, |r, m| {
                             r.transforms.push((t, m));
@@ -246,8 +266,8 @@ impl<'a> Collector<'a> {
             });
         }
         // The replay holds each tick's duty from its log time to the next one's.
-        let ticks = &self.rec.ticks;
-        if let Some(&previous) = ticks.log_time_nanos.last()
+        let last = self.last_tick.as_ref();
+        if let Some(&(previous, _)) = last
             && log_time as i64 <= previous
         {
             return Err(MessageFault::LogTimeNotAfter {
@@ -258,9 +278,10 @@ impl<'a> Collector<'a> {
         // Sample times go forward on every joint.
         for (j, offset) in offsets.iter().enumerate() {
             let sample_time = log_time as i64 + offset;
-            if let Some(&previous) = ticks.sample_time_nanos[j].last()
-                && sample_time <= previous
+            if let Some(&(_, samples)) = last
+                && sample_time <= samples[j]
             {
+                let previous = samples[j];
                 return Err(MessageFault::SampleTimeNotAfter {
                     joint: j,
                     sample_time_nanos: sample_time,
@@ -272,12 +293,18 @@ impl<'a> Collector<'a> {
     }
 
     fn keep(&mut self, log_time: u64, msg: &JointsWire) {
+        let log_time = log_time as i64;
+        let samples = std::array::from_fn(|j| log_time + msg.sample_offset_nanos.first[j]);
+        self.last_tick = Some((log_time, samples));
+        self.rec.tick_count += 1;
+        let first = self.rec.tick_log_time_range_nanos.map_or(log_time, |r| r.0);
+        self.rec.tick_log_time_range_nanos = Some((first, log_time));
         let plot_fields = self.options.plot_fields;
         let ticks = &mut self.rec.ticks;
         ticks.tick.push(msg.tick);
-        ticks.log_time_nanos.push(log_time as i64);
-        for j in 0..JOINT_COUNT {
-            ticks.sample_time_nanos[j].push(log_time as i64 + msg.sample_offset_nanos.first[j]);
+        ticks.log_time_nanos.push(log_time);
+        for (j, sample) in samples.into_iter().enumerate() {
+            ticks.sample_time_nanos[j].push(sample);
             ticks.duty[j].push(msg.duty.first[j]);
             ticks.counts[j].push(msg.counts.first[j]);
             if plot_fields {
@@ -287,6 +314,21 @@ impl<'a> Collector<'a> {
         if plot_fields {
             ticks.lateness_micros.push(msg.lateness_micros);
             ticks.limit_flags.push(msg.limit_flags);
+        }
+        if let Some((block_ticks, _)) = self.blocks
+            && self.rec.ticks.len() >= block_ticks
+        {
+            self.hand_over();
+        }
+    }
+
+    /// Hands the ticks read so far to the block sink, if there is one and they are not none.
+    pub fn hand_over(&mut self) {
+        if let Some((_, sink)) = &mut self.blocks
+            && !self.rec.ticks.is_empty()
+        {
+            let block = std::mem::take(&mut self.rec.ticks);
+            sink(self.rec, block);
         }
     }
 }

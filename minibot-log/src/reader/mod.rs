@@ -35,6 +35,9 @@ pub struct ReadOptions {
     /// Keep each tick's logged angle and lateness (for plots and tests; the analysis derives
     /// angles from the counts).
     pub plot_fields: bool,
+    /// Keep `/leg/loop` (10 Hz: ~8 MB an hour in memory; the analysis does not need them;
+    /// they are decoded either way, so a bad one is counted).
+    pub loop_diagnostics: bool,
 }
 
 impl Default for ReadOptions {
@@ -43,16 +46,18 @@ impl Default for ReadOptions {
         ReadOptions {
             transforms: true,
             plot_fields: true,
+            loop_diagnostics: true,
         }
     }
 }
 
 impl ReadOptions {
-    /// What the analysis needs: ticks (times, duty, counts), `/leg/loop`, metadata, attachments.
+    /// What the analysis needs: ticks (times, duty, counts), metadata, attachments.
     pub fn analysis() -> ReadOptions {
         ReadOptions {
             transforms: false,
             plot_fields: false,
+            loop_diagnostics: false,
         }
     }
 }

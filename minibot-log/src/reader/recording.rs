@@ -95,8 +95,13 @@ impl Ticks {
 pub struct Recording {
     pub path: PathBuf,
     pub file_bytes: u64,
+    /// The ticks kept, unless they were handed over in blocks ([`Recording::open_in_blocks`]).
     pub ticks: Ticks,
-    /// `/leg/loop`, with log times.
+    /// How many ticks were kept (handed over in blocks or not).
+    pub tick_count: usize,
+    /// The first and last kept tick's log time, ns.
+    pub tick_log_time_range_nanos: Option<(i64, i64)>,
+    /// `/leg/loop`, with log times; empty unless [`ReadOptions::loop_diagnostics`].
     pub loop_diagnostics: Vec<(u64, LoopDiagnostics)>,
     /// `/tf`, with log times; empty unless [`ReadOptions::transforms`].
     pub transforms: Vec<(u64, FrameTransforms)>,
@@ -124,6 +129,44 @@ impl Recording {
         Self::read(path, &mut source, options)
     }
 
+    /// As [`Recording::open_with`], handing the ticks to `on_block` in blocks of `block_ticks`
+    /// (the last one shorter) as they are read, with the recording as read so far: the reader
+    /// then never holds more than one block of ticks. The recording returned has the rest
+    /// (`ticks` empty; `tick_count` counts them all).
+    pub fn open_in_blocks(
+        path: &Path,
+        options: ReadOptions,
+        block_ticks: usize,
+        on_block: &mut dyn FnMut(&Recording, Ticks),
+    ) -> Result<Recording, ReadError> {
+        let mut source = FileSource::open(path).map_err(|source| ReadError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::read_with(
+            path,
+            &mut source,
+            options,
+            Some((block_ticks.max(1), on_block)),
+        )
+    }
+
+    /// As [`Recording::open_in_blocks`], from a file's bytes.
+    pub fn from_bytes_in_blocks(
+        path: &Path,
+        bytes: &[u8],
+        options: ReadOptions,
+        block_ticks: usize,
+        on_block: &mut dyn FnMut(&Recording, Ticks),
+    ) -> Result<Recording, ReadError> {
+        Self::read_with(
+            path,
+            &mut { bytes },
+            options,
+            Some((block_ticks.max(1), on_block)),
+        )
+    }
+
     /// Reads a file's bytes; `path` names it in errors.
     pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Recording, ReadError> {
         Self::from_bytes_with(path, bytes, ReadOptions::default())
@@ -142,13 +185,23 @@ impl Recording {
         source: &mut (impl Source + Send),
         options: ReadOptions,
     ) -> Result<Recording, ReadError> {
+        Self::read_with(path, source, options, None)
+    }
+
+    fn read_with(
+        path: &Path,
+        source: &mut (impl Source + Send),
+        options: ReadOptions,
+        blocks: Option<super::collect::BlockSink<'_>>,
+    ) -> Result<Recording, ReadError> {
         let mut rec = Recording {
             path: path.to_owned(),
             file_bytes: source.len(),
             ..Default::default()
         };
-        let mut collector = Collector::new(&mut rec, options);
+        let mut collector = Collector::new(&mut rec, options, blocks);
         let scan = scan_source(path, source, &mut |r| collector.record(r))?;
+        collector.hand_over();
         rec.has_footer = scan.has_footer;
         // The scan's findings first (file order), then the collector's (conflicts, bad messages).
         let found = std::mem::take(&mut rec.loss.damage);
@@ -237,7 +290,7 @@ impl Recording {
                 expected: LOG_FORMAT_VERSION,
             });
         }
-        if self.ticks.is_empty() {
+        if self.tick_count == 0 {
             return Err(ReadError::NoTicks {
                 path: self.path.clone(),
             });

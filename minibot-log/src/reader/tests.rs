@@ -467,3 +467,131 @@ fn a_visitor_that_stops_mid_file_ends_the_scan_with_its_error() {
     assert_eq!(all.len(), 3000);
     assert_eq!(&all[..1000], &log_times[..]);
 }
+
+/// A file of one joint-channel message per `(log time, joint 0's sample offset)`.
+fn ticks_file(ticks: &[(u64, i64)]) -> Vec<u8> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    {
+        let mut w = mcap::WriteOptions::new().create(&mut buf).unwrap();
+        let schema = <LegJoints as foxglove::Encode>::get_schema().unwrap();
+        let sid = w
+            .add_schema(&schema.name, &schema.encoding, &schema.data)
+            .unwrap();
+        let cid = w
+            .add_channel(sid, TOPIC_JOINTS, "protobuf", &BTreeMap::new())
+            .unwrap();
+        for (k, &(t, offset)) in ticks.iter().enumerate() {
+            let msg = LegJoints {
+                tick: k as u64,
+                duty: vec![0.1, 0.2, 0.3],
+                counts: vec![k as i64, 0, 0],
+                sample_offset_nanos: vec![offset, 0, 0],
+                q_rad: vec![0.0; 3],
+                lateness_micros: 0,
+                limit_flags: 0,
+            };
+            let header = mcap::records::MessageHeader {
+                channel_id: cid,
+                sequence: k as u32,
+                log_time: t,
+                publish_time: t,
+            };
+            w.write_to_known_channel(&header, &msg.encode_to_vec())
+                .unwrap();
+        }
+        w.finish().unwrap();
+    }
+    buf.into_inner()
+}
+
+/// Reads `bytes` in blocks of `block_ticks`: the recording and the blocks handed over.
+fn read_in_blocks(bytes: &[u8], block_ticks: usize) -> (Recording, Vec<Ticks>) {
+    let mut blocks = Vec::new();
+    let rec = Recording::from_bytes_in_blocks(
+        Path::new("test.mcap"),
+        bytes,
+        ReadOptions::default(),
+        block_ticks,
+        &mut |_, ticks| blocks.push(ticks),
+    )
+    .unwrap();
+    (rec, blocks)
+}
+
+/// The blocks one after the other, as one column set.
+fn concatenated(blocks: &[Ticks]) -> Ticks {
+    let mut all = Ticks::default();
+    for b in blocks {
+        all.tick.extend(&b.tick);
+        all.log_time_nanos.extend(&b.log_time_nanos);
+        all.lateness_micros.extend(&b.lateness_micros);
+        all.limit_flags.extend(&b.limit_flags);
+        for j in 0..JOINT_COUNT {
+            all.sample_time_nanos[j].extend(&b.sample_time_nanos[j]);
+            all.duty[j].extend(&b.duty[j]);
+            all.counts[j].extend(&b.counts[j]);
+            all.q_rad[j].extend(&b.q_rad[j]);
+        }
+    }
+    all
+}
+
+#[test]
+fn ticks_read_in_blocks_are_the_files_ticks_and_the_metadata_comes_first() {
+    let bytes = synthetic(500, 4096);
+    let whole = read(&bytes).unwrap();
+    let mut sizes = Vec::new();
+    let mut blocks = Vec::new();
+    let rec = Recording::from_bytes_in_blocks(
+        Path::new("test.mcap"),
+        &bytes,
+        ReadOptions::default(),
+        64,
+        &mut |so_far, ticks| {
+            // The recorder writes its metadata before the first tick.
+            assert!(so_far.metadata.contains_key(META_CALIBRATION));
+            sizes.push(ticks.len());
+            blocks.push(ticks);
+        },
+    )
+    .unwrap();
+    assert_eq!(sizes, [64, 64, 64, 64, 64, 64, 64, 52]);
+    assert_eq!(concatenated(&blocks), whole.ticks);
+    assert!(rec.ticks.is_empty());
+    assert_eq!(rec.tick_count, 500);
+    assert_eq!(
+        rec.tick_log_time_range_nanos,
+        whole.tick_log_time_range_nanos
+    );
+    assert_eq!(
+        whole.tick_log_time_range_nanos,
+        Some((1_000_000_000, 1_000_000_000 + 499 * 2_000_000))
+    );
+    rec.require_joints().unwrap();
+}
+
+#[test]
+fn a_tick_out_of_order_is_refused_though_the_one_before_left_in_a_block() {
+    let ms = 1_000_000;
+    // Ticks 0..4, then one at tick 4's log time, then one whose joint-0 sample time is before
+    // tick 5's (sampled 3 ms before its log time), then two good ones.
+    let mut ticks: Vec<(u64, i64)> = (0..6).map(|k| (1_000 * ms + k * 2 * ms, 0)).collect();
+    ticks.insert(5, (ticks[4].0, 0));
+    ticks.insert(7, (ticks[6].0 + ms, -3 * ms as i64));
+    ticks.push((ticks[7].0 + 2 * ms, 0));
+    ticks.push((ticks[7].0 + 4 * ms, 0));
+    let bytes = ticks_file(&ticks);
+    let whole = read(&bytes).unwrap();
+    assert_eq!(whole.loss.bad_message_count, 2, "{:?}", whole.loss);
+    for block_ticks in [1, 5, 6, 100] {
+        let (rec, blocks) = read_in_blocks(&bytes, block_ticks);
+        assert_eq!(rec.loss.bad_message_count, 2, "blocks of {block_ticks}");
+        assert_eq!(
+            concatenated(&blocks),
+            whole.ticks,
+            "blocks of {block_ticks}"
+        );
+        assert_eq!(rec.tick_count, whole.ticks.len());
+    }
+    assert_eq!(whole.ticks.tick, [0, 1, 2, 3, 4, 6, 8, 9]);
+}
