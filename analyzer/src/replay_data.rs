@@ -50,14 +50,22 @@ impl ReplayData {
     /// Replay data of no ticks, with this one's loop rate, counts and joint names.
     #[cfg(test)]
     pub fn empty_like(&self) -> ReplayData {
+        Self::without_ticks(self.loop_rate_hz, self.count_rad, self.joint_names.clone())
+    }
+
+    fn without_ticks(
+        loop_rate_hz: f64,
+        count_rad: [f64; JOINT_COUNT],
+        joint_names: [String; JOINT_COUNT],
+    ) -> ReplayData {
         ReplayData {
             hold_times_secs: Vec::new(),
             sample_times_secs: Default::default(),
             duty: Default::default(),
             measured_q_rad: Default::default(),
-            loop_rate_hz: self.loop_rate_hz,
-            count_rad: self.count_rad,
-            joint_names: self.joint_names.clone(),
+            loop_rate_hz,
+            count_rad,
+            joint_names,
         }
     }
 
@@ -179,15 +187,11 @@ impl TickConverter {
 
     /// Replay data of no ticks, with the recording's loop rate, counts and joint names.
     pub fn empty(&self) -> ReplayData {
-        ReplayData {
-            hold_times_secs: Vec::new(),
-            sample_times_secs: Default::default(),
-            duty: Default::default(),
-            measured_q_rad: Default::default(),
-            loop_rate_hz: self.loop_rate_hz,
-            count_rad: self.counts_per_rad.map(|c| 1.0 / c),
-            joint_names: self.joint_names.clone(),
-        }
+        ReplayData::without_ticks(
+            self.loop_rate_hz,
+            self.counts_per_rad.map(|c| 1.0 / c),
+            self.joint_names.clone(),
+        )
     }
 }
 

@@ -83,27 +83,40 @@ fn synthetic_with(
         .unwrap();
         for k in 0..ticks as u64 {
             let t = 1_000_000_000 + k * 2_000_000;
-            let msg = LegJoints {
-                tick: k,
-                duty: vec![0.1, 0.2, 0.3],
-                counts: vec![k as i64, -(k as i64), 7],
-                sample_offset_nanos: vec![0; 3],
-                q_rad: vec![0.0; 3],
-                lateness_micros: 0,
-                limit_flags: 0,
-            };
-            let header = mcap::records::MessageHeader {
-                channel_id: cid,
-                sequence: k as u32,
-                log_time: t,
-                publish_time: t,
-            };
-            w.write_to_known_channel(&header, &msg.encode_to_vec())
-                .unwrap();
+            let counts = [k as i64, -(k as i64), 7];
+            write_tick(&mut w, cid, k, t, counts, [0; 3]);
         }
         w.finish().unwrap();
     }
     buf.into_inner()
+}
+
+/// Tick `k` at log time `t` with these counts and sample offsets, on channel `cid`.
+fn write_tick<W: std::io::Write + std::io::Seek>(
+    w: &mut mcap::Writer<W>,
+    cid: u16,
+    k: u64,
+    t: u64,
+    counts: [i64; JOINT_COUNT],
+    sample_offsets_nanos: [i64; JOINT_COUNT],
+) {
+    let msg = LegJoints {
+        tick: k,
+        duty: vec![0.1, 0.2, 0.3],
+        counts: counts.to_vec(),
+        sample_offset_nanos: sample_offsets_nanos.to_vec(),
+        q_rad: vec![0.0; 3],
+        lateness_micros: 0,
+        limit_flags: 0,
+    };
+    let header = mcap::records::MessageHeader {
+        channel_id: cid,
+        sequence: k as u32,
+        log_time: t,
+        publish_time: t,
+    };
+    w.write_to_known_channel(&header, &msg.encode_to_vec())
+        .unwrap();
 }
 
 fn read(bytes: &[u8]) -> Result<Recording, ReadError> {
@@ -481,23 +494,7 @@ fn ticks_file(ticks: &[(u64, i64)]) -> Vec<u8> {
             .add_channel(sid, TOPIC_JOINTS, "protobuf", &BTreeMap::new())
             .unwrap();
         for (k, &(t, offset)) in ticks.iter().enumerate() {
-            let msg = LegJoints {
-                tick: k as u64,
-                duty: vec![0.1, 0.2, 0.3],
-                counts: vec![k as i64, 0, 0],
-                sample_offset_nanos: vec![offset, 0, 0],
-                q_rad: vec![0.0; 3],
-                lateness_micros: 0,
-                limit_flags: 0,
-            };
-            let header = mcap::records::MessageHeader {
-                channel_id: cid,
-                sequence: k as u32,
-                log_time: t,
-                publish_time: t,
-            };
-            w.write_to_known_channel(&header, &msg.encode_to_vec())
-                .unwrap();
+            write_tick(&mut w, cid, k as u64, t, [k as i64, 0, 0], [offset, 0, 0]);
         }
         w.finish().unwrap();
     }
