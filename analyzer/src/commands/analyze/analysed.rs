@@ -3,6 +3,8 @@
 //! sums it segment by segment, so the memory held does not grow with the recording. Else read
 //! whole, the columns kept for the viewer and the per-tick files.
 
+use std::time::Instant;
+
 use anyhow::{Context, Result};
 use minibot_log::{META_ROBOT, ModelParams, ReadOptions, Recording, Ticks};
 
@@ -33,6 +35,8 @@ struct Runs {
     a: AnalysisRun,
     nominal: Option<AnalysisRun>,
     source: String,
+    /// Spent converting the ticks, s (for `-v`).
+    convert_secs: f64,
 }
 
 impl Runs {
@@ -64,11 +68,14 @@ impl Runs {
             converter,
             nominal,
             source,
+            convert_secs: 0.0,
         })
     }
 
     fn push(&mut self, ticks: Ticks) {
+        let start = Instant::now();
         let (data, log_time_nanos) = self.converter.convert(ticks);
+        self.convert_secs += start.elapsed().as_secs_f64();
         if let Some(nominal) = &mut self.nominal {
             nominal.push(data.clone(), log_time_nanos.clone());
         }
@@ -76,6 +83,7 @@ impl Runs {
     }
 
     fn finish(self, rec: Recording, loss: Option<String>) -> Analysed {
+        log::info!("detail_secs convert={:.3}", self.convert_secs);
         Analysed {
             a: self.a.finish(),
             nominal: self.nominal.map(AnalysisRun::finish),
@@ -118,7 +126,11 @@ pub fn read_and_analyse(
         let (to_analysis, blocks) = std::sync::mpsc::sync_channel::<Block>(1);
         let analysis = scope.spawn(move || {
             let mut runs: Option<Result<Runs>> = None;
-            for block in blocks {
+            let mut waited_secs = 0.0;
+            loop {
+                let start = Instant::now();
+                let Ok(block) = blocks.recv() else { break };
+                waited_secs += start.elapsed().as_secs_f64();
                 match (block, &mut runs) {
                     (Block::Start(r), _) => runs = Some(r),
                     (Block::Ticks(ticks), Some(Ok(r))) => r.push(ticks),
@@ -126,31 +138,43 @@ pub fn read_and_analyse(
                     (Block::Ticks(_), _) => {}
                 }
             }
+            log::info!("detail_secs analysis_waits_for_blocks={waited_secs:.3}");
             runs
         });
         // Started at the first block of a file that the analysis can use so far; blocks that
         // come before its metadata wait (the recorder writes it first; other writers may not).
         let mut started = false;
         let mut waiting: Vec<Ticks> = Vec::new();
+        let mut send_secs = 0.0;
+        let mut send = |block: Block| {
+            let start = Instant::now();
+            // A send fails only once the analysis thread has panicked: `join` says so.
+            let _ = to_analysis.send(block);
+            send_secs += start.elapsed().as_secs_f64();
+        };
         let mut on_block = |so_far: &Recording, ticks: Ticks| {
             if !started && so_far.require_joints().is_ok() {
                 started = true;
                 let runs = Runs::new(so_far, args, options);
                 let early = std::mem::take(&mut waiting).into_iter().map(Block::Ticks);
-                for block in std::iter::once(Block::Start(runs)).chain(early) {
-                    // A send fails only once the analysis thread has panicked: `join` says so.
-                    let _ = to_analysis.send(block);
-                }
+                std::iter::once(Block::Start(runs))
+                    .chain(early)
+                    .for_each(&mut send);
             }
             if started {
-                let _ = to_analysis.send(Block::Ticks(ticks));
+                send(Block::Ticks(ticks));
             } else {
                 waiting.push(ticks);
             }
         };
+        let read_start = Instant::now();
         let rec =
             Recording::open_in_blocks(input, ReadOptions::analysis(), BLOCK_TICKS, &mut on_block);
         drop(to_analysis);
+        // Where the two threads' time went, for `-v`: the reading thread's (decoding, and
+        // waiting for the analysis to take a block) and the analysis's wait for blocks.
+        log::info!("detail_secs read={:.3}", read_start.elapsed().as_secs_f64());
+        log::info!("detail_secs read_waits_for_analysis={send_secs:.3}");
         let runs = analysis
             .join()
             .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
