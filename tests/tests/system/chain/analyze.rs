@@ -181,17 +181,18 @@ fn the_aligned_table_exports_to_csv_and_parquet() {
 
 /// Regression (issue 15, flat memory): the report alone (`--no-rerun`, no per-tick file) is
 /// read in blocks and summed segment by segment; it is the report of the path that keeps every
-/// column, to the bit. A file whose metadata comes after its ticks (the recorder writes it
-/// first; another writer may not) is reported the same: its blocks wait for the metadata.
+/// column, to the bit. A file whose metadata comes after ticks (the recorder writes it first;
+/// another writer may not) is reported the same: the blocks before the metadata wait for it.
 #[test]
 fn the_report_read_in_blocks_is_the_report_with_every_column_kept() {
     let dir = scratch("blocks");
     let file = dir.join("run.mcap");
-    // 140 s at 1 kHz: three of the analysis's segments (65 536 ticks), three of the reader's
-    // blocks.
+    // 131.072 s at 1 kHz: two of the analysis's segments, and exactly two of the reader's
+    // blocks (65 536 ticks each), so that in a copy with the metadata last both blocks are
+    // handed over before it.
     record(
         &file,
-        140.0,
+        131.072,
         &["--rate", "1000", "--profile", "sine", "--amplitude", "0.4"],
     );
     let (in_blocks, code, stderr) = analyze_json(&file, &["--no-rerun", "-v"]);
@@ -200,10 +201,7 @@ fn the_report_read_in_blocks_is_the_report_with_every_column_kept() {
         stderr.contains("stage_secs read_simulate_align_metrics="),
         "not read in blocks: {stderr}"
     );
-    assert!(
-        in_blocks["ticks"].as_u64().unwrap() >= 139_000,
-        "{in_blocks}"
-    );
+    assert_eq!(in_blocks["ticks"], 2 * 65_536, "{in_blocks}");
     let csv = dir.join("aligned.csv");
     let (kept, code, stderr) = analyze_json(
         &file,
@@ -213,40 +211,54 @@ fn the_report_read_in_blocks_is_the_report_with_every_column_kept() {
     assert!(stderr.contains("stage_secs read="), "read whole: {stderr}");
     assert_eq!(in_blocks, kept);
 
-    let late = dir.join("metadata-last.mcap");
-    std::fs::write(&late, with_metadata_last(&std::fs::read(&file).unwrap())).unwrap();
-    let (mut late_report, code, stderr) = analyze_json(&late, &["--no-rerun"]);
-    assert_eq!(code, Some(0), "{stderr}");
-    assert_eq!(late_report["file"], late.to_str().unwrap());
-    late_report["file"] = in_blocks["file"].clone();
-    assert_eq!(late_report, in_blocks);
+    // The metadata after the first block, and after both.
+    let bytes = std::fs::read(&file).unwrap();
+    for after in [70_000, usize::MAX] {
+        let late = dir.join(format!("metadata-after-{after}.mcap"));
+        std::fs::write(&late, with_metadata_after(&bytes, after)).unwrap();
+        let (mut late_report, code, stderr) = analyze_json(&late, &["--no-rerun"]);
+        assert_eq!(code, Some(0), "{stderr}");
+        assert_eq!(late_report["file"], late.to_str().unwrap());
+        late_report["file"] = in_blocks["file"].clone();
+        assert_eq!(late_report, in_blocks, "metadata after {after} messages");
+    }
 }
 
-/// `bytes` rewritten through the mcap writer with every message first, then the metadata and
-/// attachments.
-fn with_metadata_last(bytes: &[u8]) -> Vec<u8> {
+/// `bytes` rewritten through the mcap writer with its metadata and attachments after the first
+/// `messages` messages (all of them, at most).
+fn with_metadata_after(bytes: &[u8], messages: usize) -> Vec<u8> {
     let mut out = std::io::Cursor::new(Vec::new());
     let mut w = mcap::WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .create(&mut out)
         .unwrap();
-    for message in mcap::MessageStream::new(bytes).unwrap() {
-        w.write(&message.unwrap()).unwrap();
-    }
-    for record in mcap::read::LinearReader::new(bytes).unwrap() {
-        match record.unwrap() {
-            mcap::records::Record::Metadata(m) => w.write_metadata(&m).unwrap(),
-            mcap::records::Record::Attachment { header, data, .. } => w
-                .attach(&mcap::Attachment {
-                    log_time: header.log_time,
-                    create_time: header.create_time,
-                    name: header.name,
-                    media_type: header.media_type,
-                    data,
-                })
-                .unwrap(),
-            _ => {}
+    let write_metadata = |w: &mut mcap::Writer<_>| {
+        for record in mcap::read::LinearReader::new(bytes).unwrap() {
+            match record.unwrap() {
+                mcap::records::Record::Metadata(m) => w.write_metadata(&m).unwrap(),
+                mcap::records::Record::Attachment { header, data, .. } => w
+                    .attach(&mcap::Attachment {
+                        log_time: header.log_time,
+                        create_time: header.create_time,
+                        name: header.name,
+                        media_type: header.media_type,
+                        data,
+                    })
+                    .unwrap(),
+                _ => {}
+            }
         }
+    };
+    let mut written = 0;
+    for message in mcap::MessageStream::new(bytes).unwrap() {
+        if written == messages {
+            write_metadata(&mut w);
+        }
+        w.write(&message.unwrap()).unwrap();
+        written += 1;
+    }
+    if written < messages {
+        write_metadata(&mut w);
     }
     w.finish().unwrap();
     drop(w);
