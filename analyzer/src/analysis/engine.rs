@@ -25,7 +25,8 @@ use crate::replay_data::ReplayData;
 
 /// What the engine has found, and the columns it kept.
 pub struct Found {
-    /// The ticks pushed, and every tick's columns when kept (else none).
+    /// Every tick's columns with `keep_columns`; else only the last ticks held, which are not
+    /// the recording's columns (`AnalysisRun::finish` drops them).
     pub data: ReplayData,
     pub log_time_nanos: Vec<i64>,
     pub ticks: usize,
