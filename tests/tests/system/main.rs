@@ -12,9 +12,12 @@
 //!   headless Chromium: no page error, the plots drawn on the canvas.
 //! - `reliability`: kill -9, a full disk, a wedged hardware call, a damaged-file corpus, bad
 //!   configs, a soak.
+//! - `rewrite`: the one copier of a recording's metadata and attachments, for the tests that
+//!   rewrite a file.
 
 mod chain;
 mod interop;
 mod readers;
 mod reliability;
+mod rewrite;
 mod viewer;

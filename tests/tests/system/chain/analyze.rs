@@ -1,6 +1,7 @@
 use minibot_tests::{ok, rerun_cli, run, scratch};
 
 use super::{analyze_json, max_over_joints, record};
+use crate::rewrite::copy_metadata_and_attachments;
 
 #[test]
 fn nominal_model_errors_are_non_zero_finite_and_sane() {
@@ -232,23 +233,7 @@ fn with_metadata_after(bytes: &[u8], messages: usize) -> Vec<u8> {
         .compression(Some(mcap::Compression::Zstd))
         .create(&mut out)
         .unwrap();
-    let write_metadata = |w: &mut mcap::Writer<_>| {
-        for record in mcap::read::LinearReader::new(bytes).unwrap() {
-            match record.unwrap() {
-                mcap::records::Record::Metadata(m) => w.write_metadata(&m).unwrap(),
-                mcap::records::Record::Attachment { header, data, .. } => w
-                    .attach(&mcap::Attachment {
-                        log_time: header.log_time,
-                        create_time: header.create_time,
-                        name: header.name,
-                        media_type: header.media_type,
-                        data,
-                    })
-                    .unwrap(),
-                _ => {}
-            }
-        }
-    };
+    let write_metadata = |w: &mut mcap::Writer<_>| copy_metadata_and_attachments(bytes, w, |_| {});
     let mut written = 0;
     for message in mcap::MessageStream::new(bytes).unwrap() {
         if written == messages {

@@ -23,6 +23,7 @@ use minibot_tests::{scratch, workspace_bin};
 use prost::Message as _;
 
 use super::stderr;
+use crate::rewrite::copy_metadata_and_attachments;
 
 /// Address space the analyzer gets here: far more than it needs for these small files (a few
 /// hundred MB of mappings), far less than any absurd declared length.
@@ -138,28 +139,13 @@ fn rewrite(bytes: &[u8], edit: &Edit) -> Vec<u8> {
         .chunk_size(Some(16 << 10))
         .create(&mut out)
         .unwrap();
-    for record in mcap::read::LinearReader::new(bytes).unwrap() {
-        match record.unwrap() {
-            mcap::records::Record::Metadata(mut m) => {
-                if let Some((name, key, value)) = &edit.metadata
-                    && m.name == *name
-                {
-                    m.metadata.insert(key.clone(), value.to_string());
-                }
-                w.write_metadata(&m).unwrap();
-            }
-            mcap::records::Record::Attachment { header, data, .. } => w
-                .attach(&mcap::Attachment {
-                    log_time: header.log_time,
-                    create_time: header.create_time,
-                    name: header.name,
-                    media_type: header.media_type,
-                    data,
-                })
-                .unwrap(),
-            _ => {}
+    copy_metadata_and_attachments(bytes, &mut w, |m| {
+        if let Some((name, key, value)) = &edit.metadata
+            && m.name == *name
+        {
+            m.metadata.insert(key.clone(), value.to_string());
         }
-    }
+    });
     let mut joints: Option<Arc<mcap::Channel>> = None;
     let mut k = 0;
     for message in mcap::MessageStream::new(bytes).unwrap() {
