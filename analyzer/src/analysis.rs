@@ -14,8 +14,13 @@ use minibot_log::ModelParams;
 
 mod engine;
 mod segments;
+mod viewer_rows;
 
 pub use segments::SEGMENT_TICKS;
+pub use viewer_rows::{LegRow, ThinnedRows, ViewerRows, ViewerRowsOptions};
+// Built by the engine alone; the viewer's tests build rows by hand.
+#[cfg(test)]
+pub use viewer_rows::PlotRow;
 
 /// How to analyse.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -30,6 +35,9 @@ pub struct AnalysisOptions {
     /// prediction (the viewer and the per-tick files show them). Else only the figures are
     /// kept, and the analysis holds one segment's ticks at a time, however long the recording.
     pub keep_columns: bool,
+    /// Keep the rows the viewer draws (`viewer_rows.rs`: within a budget, however long the
+    /// recording).
+    pub viewer: Option<ViewerRowsOptions>,
 }
 
 /// How much of the open-loop prediction the outputs need.
@@ -72,9 +80,9 @@ pub struct Analysis {
     pub duty: [Vec<f32>; JOINT_COUNT],
     /// From the counts with the file's calibration, rad.
     pub measured_q_rad: [Vec<f64>; JOINT_COUNT],
-    /// One prediction from the first measured state, from the first tick on: every tick for
-    /// [`OpenLoopExtent::Whole`], the ticks drawn for [`OpenLoopExtent::Drawn`], `None` for
-    /// [`OpenLoopExtent::SpansOnly`].
+    /// One prediction from the first measured state, from the first tick on, with
+    /// [`AnalysisOptions::keep_columns`]: every tick for [`OpenLoopExtent::Whole`], the ticks
+    /// drawn for [`OpenLoopExtent::Drawn`]; else `None` (the viewer's are in `viewer_rows`).
     pub open_loop_q_rad: Option<[Vec<f64>; JOINT_COUNT]>,
     /// Predictions restarted from the measured state every horizon, every tick; `None` unless
     /// [`AnalysisOptions::keep_columns`].
@@ -86,6 +94,8 @@ pub struct Analysis {
     pub horizon: Metrics,
     /// Per joint: what the k-step residual follows (`diagnosis.rs`).
     pub diagnosis: [JointDiagnosis; JOINT_COUNT],
+    /// What the viewer draws, with [`AnalysisOptions::viewer`].
+    pub viewer_rows: Option<ViewerRows>,
     pub options: AnalysisOptions,
     pub model: SpatialLeg,
 }
@@ -148,7 +158,11 @@ impl AnalysisRun {
             joint_names,
             ticks: found.ticks,
             duration_secs: found.duration_secs,
-            log_time_nanos: found.log_time_nanos,
+            log_time_nanos: if keep {
+                found.log_time_nanos
+            } else {
+                Vec::new()
+            },
             time_secs: kept(hold_times_secs),
             duty: duty.map(|d| if keep { d } else { Vec::new() }),
             measured_q_rad: measured_q_rad.map(kept),
@@ -158,6 +172,7 @@ impl AnalysisRun {
             open_loop_span: found.open_loop_span,
             horizon: found.k_step,
             diagnosis: found.diagnosis,
+            viewer_rows: found.viewer_rows,
             options: self.options,
             model: self.model,
         }
@@ -271,6 +286,7 @@ mod tests {
             state_fit_secs: 0.05,
             open_loop,
             keep_columns: true,
+            viewer: None,
         };
         analyse(data.clone(), &params(), options)
     }
@@ -382,6 +398,7 @@ mod tests {
             state_fit_secs: 0.05,
             open_loop,
             keep_columns: open_loop == OpenLoopExtent::Whole,
+            viewer: None,
         };
         let mut run = AnalysisRun::with_segments(data.empty_like(), params, options, segment_ticks);
         let mut held = 0;
@@ -393,6 +410,70 @@ mod tests {
             held = held.max(run.engine.held_ticks());
         }
         (run.finish(), held)
+    }
+
+    #[test]
+    fn the_viewers_rows_pushed_in_blocks_are_the_whole_columns_at_their_ticks() {
+        // A leg that never moved: the open loop leaves it within 3 s and is drawn to ~13 s.
+        let data = recording(16.0, false);
+        let n = data.len();
+        let options = |keep_columns, open_loop| AnalysisOptions {
+            horizon_secs: 0.5,
+            state_fit_secs: 0.05,
+            open_loop,
+            keep_columns,
+            viewer: Some(ViewerRowsOptions {
+                leg_ticks_per_frame: 33,
+            }),
+        };
+        let run = |options, segment_ticks, block_ticks: usize| {
+            let mut run =
+                AnalysisRun::with_segments(data.empty_like(), &params(), options, segment_ticks);
+            for from in (0..n).step_by(block_ticks) {
+                let block = data.slice(from..(from + block_ticks).min(n));
+                let log_time_nanos = (from..from + block.len()).map(|k| 7 * k as i64).collect();
+                run.push(block, log_time_nanos);
+            }
+            run.finish()
+        };
+        let whole = run(options(true, OpenLoopExtent::Whole), usize::MAX, n);
+        let columns = whole.horizon_q_rad.as_ref().unwrap();
+        let open_loop = whole.open_loop_q_rad.as_ref().unwrap();
+        let drawn = run(options(false, OpenLoopExtent::Drawn), 2000, 333);
+        let rows = drawn.viewer_rows.as_ref().unwrap();
+        assert!(drawn.horizon_q_rad.is_none() && drawn.open_loop_q_rad.is_none());
+        // Every tick plotted (16 000 are within the budget), each its own columns' values.
+        assert_eq!(rows.plots.keys(), (0..n as u64).collect::<Vec<_>>());
+        for (&k, r) in rows.plots.keys().iter().zip(&rows.plots.rows) {
+            let k = k as usize;
+            let at = |c: &[Vec<f64>; JOINT_COUNT]| std::array::from_fn(|j| c[j][k]);
+            assert_eq!(r.measured_q_rad, at(&data.measured_q_rad));
+            assert_eq!(r.predicted_q_rad, at(columns), "tick {k}");
+            assert_eq!(r.duty, std::array::from_fn(|j| data.duty[j][k]));
+        }
+        assert_eq!(rows.plots.log_time_nanos[n - 1], 7 * (n as i64 - 1));
+        // The leg every 33rd tick.
+        assert_eq!(rows.leg.len(), n.div_ceil(33));
+        for (&t, r) in rows.leg.log_time_nanos.iter().zip(&rows.leg.rows) {
+            let k = (t / 7) as usize;
+            assert_eq!(k % 33, 0);
+            assert_eq!(r.measured_q_rad[1], data.measured_q_rad[1][k]);
+            assert_eq!(r.predicted_q_rad[2], columns[2][k]);
+        }
+        // The open loop as far as it is drawn, the whole one's prefix.
+        let drawn_rows = &rows.open_loop;
+        assert!(drawn_rows.ticks < n && drawn_rows.ticks == drawn_rows.rows.len());
+        for (k, q) in drawn_rows.rows.rows.iter().enumerate() {
+            assert_eq!(*q, std::array::from_fn(|j| open_loop[j][k]));
+        }
+        assert_eq!(
+            drawn_rows.last_secs,
+            Some(data.hold_times_secs[drawn_rows.ticks - 1])
+        );
+        // The rows are those of the whole recording analysed at once.
+        let whole_rows = whole.viewer_rows.as_ref().unwrap();
+        assert_eq!(whole_rows.plots.rows, rows.plots.rows);
+        assert_eq!(whole_rows.leg.rows, rows.leg.rows);
     }
 
     #[test]

@@ -7,38 +7,34 @@
 //! default) and `wall_time` (when the file knows the realtime − monotonic offset).
 //!
 //! What goes into the .rrd is chosen so an hour at 1 kHz stays smaller than its recording (a
-//! Rerun row costs 8 bytes per timeline per entity plus 8 per f64, and compresses little):
+//! Rerun row costs 8 bytes per timeline per entity plus 8 per f64, and compresses little), and
+//! so the analyzer holds a bounded number of rows however long the recording: the analysis
+//! keeps them as it goes (`analysis::ViewerRows`):
 //! - each plot is one entity, so its lines share one time column;
-//! - plots take every tick up to [`MAX_PLOT_ROWS`] rows, else every n-th tick
-//!   (`n = ceil(ticks / MAX_PLOT_ROWS)`); the open-loop trace, as far as it is drawn, within a
-//!   quarter of that budget;
-//! - the 3D leg at the rate of the file's `/tf` (`viz_rate_hz`).
+//! - plots take every tick up to `MAX_PLOT_ROWS` (600 000) rows, else every n-th tick, n the
+//!   least power of two that fits (every 8th for an hour at 1 kHz); the open-loop trace, as far
+//!   as it is drawn, within a quarter of that budget;
+//! - the 3D leg at the rate of the file's `/tf` (`viz_rate_hz`), up to `MAX_LEG_FRAMES`
+//!   (400 000) frames: 2.2 h at 50 Hz, and every second frame, then every fourth, past that.
+//!
+//! (The budgets are in `analysis/viewer_rows.rs`.)
 //!
 //! Every tick at full rate stays available in `--export` and `--mcap-out`.
 //!
-//! Bulk series go through `send_columns`, in blocks so memory stays bounded on hour-long logs. The
-//! blueprint (views, ranges, camera, grid, default timeline) is built in code: [`blueprint`].
+//! Bulk series go through `send_columns`, in blocks. The blueprint (views, ranges, camera,
+//! grid, default timeline) is built in code: [`blueprint`].
 
 pub mod blueprint;
 
-use std::borrow::Cow;
-
-use anyhow::Result;
+use anyhow::{Context, Result};
 use dynamics::{LegCorner, Quadruped, Vector3};
 use rerun::{RecordingStream, TimeColumn};
 
-use crate::analysis::Analysis;
+use crate::analysis::{Analysis, ThinnedRows, ViewerRows};
 use minibot_log::JOINT_COUNT;
 
 /// Rows per `send_columns` call.
 const BLOCK_ROWS: usize = 250_000;
-/// The most rows a plot's entity gets: a line of 600 000 points is more than a screen shows
-/// (an hour at 1 kHz thinned to 167 Hz still has ~170 points per second of zoom).
-pub const MAX_PLOT_ROWS: usize = 600_000;
-/// The open-loop trace drifts slowly: its row budget is this much smaller than the other plots'
-/// (it only matters for a model whose open loop stays with an hour's measurement: one that loses
-/// it is drawn for ~10 s past that, every tick).
-const OPEN_LOOP_THINNING: usize = 4;
 /// The 3D leg's rate when the file has no `/tf` to take it from, Hz (the recorder's default
 /// `viz_rate_hz`).
 pub const DEFAULT_LEG_RATE_HZ: f64 = 50.0;
@@ -63,45 +59,20 @@ pub const LEG_ROOT: &str = "leg";
 pub struct ViewerOptions {
     /// realtime − monotonic, ns: gives the `wall_time` timeline. `None`: no wall clock.
     pub wall_offset_nanos: Option<i64>,
-    /// The 3D leg's rate, Hz (the file's `/tf` rate).
-    pub leg_rate_hz: f64,
 }
 
-/// One line of a plot: one value per tick, borrowed from the analysis where it holds them (an
-/// hour at 1 kHz is 29 MB a line: copies of every line of a plot would be held at once).
-pub struct Line<'a> {
+/// One line of a plot: one value per row of the plot's [`ThinnedRows`].
+pub struct Line {
     pub name: String,
     pub color: [u8; 3],
-    pub values: Values<'a>,
+    pub values: Vec<f64>,
 }
 
-/// A line's values: f64 (borrowed or computed), or the analysis's f32 duties read as f64.
-pub enum Values<'a> {
-    F64(Cow<'a, [f64]>),
-    F32(&'a [f32]),
-}
-
-impl Values<'_> {
-    pub fn get(&self, k: usize) -> f64 {
-        match self {
-            Values::F64(v) => v[k],
-            Values::F32(v) => f64::from(v[k]),
-        }
-    }
-
-    pub fn iter(&self) -> impl Iterator<Item = f64> + '_ {
-        let (a, b) = match self {
-            Values::F64(v) => (Some(v.iter().copied()), None),
-            Values::F32(v) => (None, Some(v.iter().map(|&d| f64::from(d)))),
-        };
-        a.into_iter().flatten().chain(b.into_iter().flatten())
-    }
-}
-
-impl From<Vec<f64>> for Values<'static> {
-    fn from(v: Vec<f64>) -> Self {
-        Values::F64(Cow::Owned(v))
-    }
+/// The rows the viewer draws of `a` (analysed with `AnalysisOptions::viewer`).
+pub fn rows_of(a: &Analysis) -> Result<&ViewerRows> {
+    a.viewer_rows.as_ref().context(
+        "internal error: the analysis kept no rows for the viewer (AnalysisOptions::viewer off)",
+    )
 }
 
 /// How a plot's y range is chosen: the data's range padded, but never narrower than `min_span`
@@ -113,10 +84,10 @@ pub struct RangePolicy {
 
 /// One plot of one joint: one entity (`joints/<name>/<leaf>`, one time column for all its
 /// lines), one time-series view.
-pub struct JointPlot<'a> {
+pub struct JointPlot {
     pub leaf: &'static str,
     pub title: String,
-    pub lines: Vec<Line<'a>>,
+    pub lines: Vec<Line>,
     pub range: RangePolicy,
 }
 
@@ -145,7 +116,7 @@ fn color_name(rgb: [u8; 3]) -> &'static str {
 }
 
 /// `"<what>: measured (blue), predicted (orange)"`.
-fn titled(what: &str, lines: &[Line<'_>]) -> String {
+fn titled(what: &str, lines: &[Line]) -> String {
     let names: Vec<String> = lines
         .iter()
         .map(|l| format!("{} ({})", l.name, color_name(l.color)))
@@ -154,8 +125,8 @@ fn titled(what: &str, lines: &[Line<'_>]) -> String {
 }
 const JOINT_RGB: [[u8; 3]; JOINT_COUNT] = [[30, 160, 80], [120, 60, 200], [200, 160, 0]];
 
-fn difference(a: &[f64], b: &[f64]) -> Values<'static> {
-    Values::F64(Cow::Owned(a.iter().zip(b).map(|(x, y)| x - y).collect()))
+fn difference(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x - y).collect()
 }
 
 /// The plots of joint `j`, in the order the views show them (left to right). `nominal`: the
@@ -163,45 +134,57 @@ fn difference(a: &[f64], b: &[f64]) -> Values<'static> {
 ///
 /// Per-joint extra series (residuals, …) go here: a line on an existing plot, or a new
 /// [`JointPlot`] with its own `leaf`; the blueprint gives every plot a view.
-pub fn joint_plots<'a>(
-    a: &'a Analysis,
-    nominal: Option<&'a Analysis>,
-    j: usize,
-) -> Result<Vec<JointPlot<'a>>> {
-    let measured = &a.measured_q_rad[j];
-    let predicted = &a.horizon_columns()?[j];
+pub fn joint_plots(a: &Analysis, nominal: Option<&Analysis>, j: usize) -> Result<Vec<JointPlot>> {
+    let rows = &rows_of(a)?.plots.rows;
+    let measured: Vec<f64> = rows.iter().map(|r| r.measured_q_rad[j]).collect();
+    let predicted: Vec<f64> = rows.iter().map(|r| r.predicted_q_rad[j]).collect();
     let (predicted_name, error_name) = match nominal {
         Some(_) => ("fitted model", "fitted model"),
         None => ("k-step prediction", "k-step error"),
+    };
+    let mut error = vec![Line {
+        name: error_name.into(),
+        color: ERROR_RGB,
+        values: difference(&predicted, &measured),
+    }];
+    let nominal_predicted = match nominal {
+        Some(n) => {
+            let nominal_rows = &rows_of(n)?.plots;
+            anyhow::ensure!(
+                nominal_rows.keys() == rows_of(a)?.plots.keys(),
+                "internal error: the nominal model's rows are not the fitted one's"
+            );
+            let q: Vec<f64> = nominal_rows
+                .rows
+                .iter()
+                .map(|r| r.predicted_q_rad[j])
+                .collect();
+            error.push(Line {
+                name: "nominal model".into(),
+                color: NOMINAL_RGB,
+                values: difference(&q, &measured),
+            });
+            Some(q)
+        }
+        None => None,
     };
     let mut angle = vec![
         Line {
             name: "measured".into(),
             color: MEASURED_RGB,
-            values: Values::F64(Cow::Borrowed(measured)),
+            values: measured,
         },
         Line {
             name: predicted_name.into(),
             color: PREDICTED_RGB,
-            values: Values::F64(Cow::Borrowed(predicted)),
+            values: predicted,
         },
     ];
-    let mut error = vec![Line {
-        name: error_name.into(),
-        color: ERROR_RGB,
-        values: difference(predicted, measured),
-    }];
-    if let Some(n) = nominal {
-        let nominal_predicted = &n.horizon_columns()?[j];
+    if let Some(q) = nominal_predicted {
         angle.push(Line {
             name: "nominal model".into(),
             color: NOMINAL_RGB,
-            values: Values::F64(Cow::Borrowed(nominal_predicted)),
-        });
-        error.push(Line {
-            name: "nominal model".into(),
-            color: NOMINAL_RGB,
-            values: difference(nominal_predicted, measured),
+            values: q,
         });
     }
     let name = &a.joint_names[j];
@@ -226,10 +209,10 @@ pub fn joint_plots<'a>(
 
 /// The y range `policy` gives `lines`: [min, max] of the finite values, padded by 5 % of the
 /// span on each side, widened about its middle to `min_span`.
-pub fn y_range(lines: &[Line<'_>], policy: RangePolicy) -> [f64; 2] {
+pub fn y_range(lines: &[Line], policy: RangePolicy) -> [f64; 2] {
     let (lo, hi) = lines
         .iter()
-        .flat_map(|l| l.values.iter())
+        .flat_map(|l| l.values.iter().copied())
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
@@ -247,36 +230,36 @@ pub fn y_range(lines: &[Line<'_>], policy: RangePolicy) -> [f64; 2] {
     }
 }
 
-/// Every `stride`-th tick so a plot has at most `max_rows` rows.
-pub fn stride_for(ticks: usize, max_rows: usize) -> usize {
-    ticks.div_ceil(max_rows.max(1)).max(1)
-}
-
-/// The rows of the ticks at `rows`: `time` (since the first tick) and, with the clock offset,
-/// `wall_time`.
-fn time_columns(a: &Analysis, rows: &[usize], wall: Option<i64>) -> Vec<TimeColumn> {
-    let t0 = a.log_time_nanos[0];
+/// The timelines of `rows`: `time` (since the first tick, logged at `t0_nanos`) and, with the
+/// clock offset, `wall_time`.
+fn time_columns(log_time_nanos: &[i64], t0_nanos: i64, wall: Option<i64>) -> Vec<TimeColumn> {
     let mut columns = vec![TimeColumn::new_duration_nanos(
         TIMELINE_TIME,
-        rows.iter().map(|&k| a.log_time_nanos[k] - t0),
+        log_time_nanos.iter().map(|&t| t - t0_nanos),
     )];
     if let Some(offset) = wall {
         columns.push(TimeColumn::new_timestamp_nanos_since_epoch(
             TIMELINE_WALL,
-            rows.iter().map(|&k| a.log_time_nanos[k] + offset),
+            log_time_nanos.iter().map(|&t| t + offset),
         ));
     }
     columns
 }
 
+/// Where the viewer's rows sit in time: the first tick's log time, and the wall clock.
+#[derive(Clone, Copy)]
+struct Clock {
+    t0_nanos: i64,
+    wall: Option<i64>,
+}
+
 /// Sends one scalar per line per row to `path` (names and colours static), in blocks.
 fn send_lines(
     rec: &RecordingStream,
-    a: &Analysis,
     path: &str,
-    lines: &[Line<'_>],
-    rows: &[usize],
-    wall: Option<i64>,
+    lines: &[Line],
+    log_time_nanos: &[i64],
+    clock: Clock,
 ) -> Result<()> {
     rec.log_static(
         path,
@@ -286,13 +269,14 @@ fn send_lines(
             .with_widths(lines.iter().map(|_| 1.5f32)),
     )?;
     let width = lines.len();
-    for block in rows.chunks(BLOCK_ROWS) {
+    for from in (0..log_time_nanos.len()).step_by(BLOCK_ROWS) {
+        let block = from..(from + BLOCK_ROWS).min(log_time_nanos.len());
         let values = block
-            .iter()
-            .flat_map(|&k| lines.iter().map(move |l| l.values.get(k)));
+            .clone()
+            .flat_map(|k| lines.iter().map(move |l| l.values[k]));
         rec.send_columns(
             path,
-            time_columns(a, block, wall),
+            time_columns(&log_time_nanos[block.clone()], clock.t0_nanos, clock.wall),
             rerun::Scalars::new(values).columns(std::iter::repeat_n(width, block.len()))?,
         )?;
         // Let the sink catch up, so memory holds one block, not the whole hour.
@@ -302,26 +286,26 @@ fn send_lines(
 }
 
 /// The duties of every joint, one line each.
-pub fn duty_lines(a: &Analysis) -> Vec<Line<'_>> {
-    (0..JOINT_COUNT)
-        .map(|j| Line {
-            name: a.joint_names[j].clone(),
-            color: JOINT_RGB[j],
-            values: Values::F32(&a.duty[j]),
-        })
-        .collect()
-}
-
-/// The open-loop prediction of every joint (one prediction from the first measured state).
-fn open_loop_lines(a: &Analysis) -> Result<Vec<Line<'_>>> {
-    let open_loop = a.open_loop_drawn()?;
+pub fn duty_lines(a: &Analysis) -> Result<Vec<Line>> {
+    let rows = &rows_of(a)?.plots.rows;
     Ok((0..JOINT_COUNT)
         .map(|j| Line {
             name: a.joint_names[j].clone(),
             color: JOINT_RGB[j],
-            values: Values::F64(Cow::Borrowed(&open_loop[j])),
+            values: rows.iter().map(|r| f64::from(r.duty[j])).collect(),
         })
         .collect())
+}
+
+/// The open-loop prediction of every joint (one prediction from the first measured state).
+fn open_loop_lines(a: &Analysis, open_loop: &ThinnedRows<[f64; JOINT_COUNT]>) -> Vec<Line> {
+    (0..JOINT_COUNT)
+        .map(|j| Line {
+            name: a.joint_names[j].clone(),
+            color: JOINT_RGB[j],
+            values: open_loop.rows.iter().map(|q| q[j]).collect(),
+        })
+        .collect()
 }
 
 /// Logs the whole analysis to `rec` (the blueprint separately: [`blueprint::send`]).
@@ -331,27 +315,32 @@ pub fn log_analysis(
     nominal: Option<&Analysis>,
     options: &ViewerOptions,
 ) -> Result<()> {
-    let n = a.log_time_nanos.len();
-    if n == 0 {
+    let rows = rows_of(a)?;
+    let Some(&t0_nanos) = rows.plots.log_time_nanos.first() else {
         return Ok(());
-    }
-    let wall = options.wall_offset_nanos;
-    let stride = stride_for(n, MAX_PLOT_ROWS);
-    let rows: Vec<usize> = (0..n).step_by(stride).collect();
+    };
+    let clock = Clock {
+        t0_nanos,
+        wall: options.wall_offset_nanos,
+    };
+    let times = &rows.plots.log_time_nanos;
     for j in 0..JOINT_COUNT {
         for plot in joint_plots(a, nominal, j)? {
             let path = format!("{}/{}", joint_root(&a.joint_names[j]), plot.leaf);
-            send_lines(rec, a, &path, &plot.lines, &rows, wall)?;
+            send_lines(rec, &path, &plot.lines, times, clock)?;
         }
     }
-    send_lines(rec, a, DUTY_ROOT, &duty_lines(a), &rows, wall)?;
-    let open_loop = open_loop_lines(a)?;
-    let open_ticks = a.open_loop_drawn()?[0].len().min(n);
-    let open_stride = stride_for(open_ticks, MAX_PLOT_ROWS / OPEN_LOOP_THINNING);
-    let open_rows: Vec<usize> = (0..open_ticks).step_by(open_stride).collect();
-    send_lines(rec, a, OPEN_LOOP_ROOT, &open_loop, &open_rows, wall)?;
+    send_lines(rec, DUTY_ROOT, &duty_lines(a)?, times, clock)?;
+    let open_loop = &rows.open_loop.rows;
+    send_lines(
+        rec,
+        OPEN_LOOP_ROOT,
+        &open_loop_lines(a, open_loop),
+        &open_loop.log_time_nanos,
+        clock,
+    )?;
     log_diagnosis(rec, a)?;
-    log_leg(rec, a, options)
+    log_leg(rec, a, clock)
 }
 
 /// The residual diagnosis as a text log at the start of the recording: one entry per joint,
@@ -390,16 +379,14 @@ fn log_diagnosis(rec: &RecordingStream, a: &Analysis) -> Result<()> {
 /// Where the drawn open loop ends, when that is before the recording does: the spans it stops
 /// after, so an open-loop plot that stops is not taken for a recording that does.
 fn open_loop_note(a: &Analysis) -> Result<Option<String>> {
-    let drawn = a.open_loop_drawn()?[0].len();
-    let (Some(&end_secs), Some(&last_secs)) = (
-        drawn.checked_sub(1).and_then(|k| a.time_secs.get(k)),
-        a.time_secs.last(),
-    ) else {
+    let drawn = &rows_of(a)?.open_loop;
+    let Some(end_secs) = drawn.last_secs else {
         return Ok(None);
     };
-    if drawn >= a.time_secs.len() {
+    if drawn.ticks >= a.ticks {
         return Ok(None);
     }
+    let last_secs = a.duration_secs;
     let passed_secs = a
         .open_loop_span
         .iter()
@@ -427,8 +414,8 @@ pub fn body_outline() -> [[f32; 3]; 5] {
 }
 
 /// The leg as line strips O1–O4 at the body's front-left corner, measured and predicted, and the
-/// body outline; at `options.leg_rate_hz`.
-fn log_leg(rec: &RecordingStream, a: &Analysis, options: &ViewerOptions) -> Result<()> {
+/// body outline; at the rate its rows were kept at.
+fn log_leg(rec: &RecordingStream, a: &Analysis, clock: Clock) -> Result<()> {
     let robot = Quadruped::default();
     rec.log_static(
         format!("{LEG_ROOT}/body"),
@@ -436,23 +423,20 @@ fn log_leg(rec: &RecordingStream, a: &Analysis, options: &ViewerOptions) -> Resu
     )?;
     rec.log_static(LEG_ROOT, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
 
-    let n = a.time_secs.len();
-    let duration = a.time_secs.last().copied().unwrap_or(0.0).max(1e-9);
-    let rate = options.leg_rate_hz.max(1e-3);
-    let stride = ((n as f64 / duration / rate).round() as usize).max(1);
-    let rows: Vec<usize> = (0..n).step_by(stride).collect();
-    let strip = |q: &[Vec<f64>; JOINT_COUNT], k: usize| -> Vec<[f32; 3]> {
-        let qk = Vector3::from_fn(|j, _| q[j][k]);
+    let leg = &rows_of(a)?.leg;
+    let strip = |q: [f64; JOINT_COUNT]| -> Vec<[f32; 3]> {
         robot
-            .link_ends_in_body(&a.model, LegCorner::FrontLeft, &qk)
+            .link_ends_in_body(&a.model, LegCorner::FrontLeft, &Vector3::from(q))
             .iter()
             .map(|p| [p.x as f32, p.y as f32, p.z as f32])
             .collect()
     };
-    for (leaf, q, rgb) in [
-        ("measured", &a.measured_q_rad, MEASURED_RGB),
-        ("predicted", a.horizon_columns()?, PREDICTED_RGB),
-    ] {
+    type Angles = fn(&crate::analysis::LegRow) -> [f64; JOINT_COUNT];
+    let series: [(&str, Angles, [u8; 3]); 2] = [
+        ("measured", |r| r.measured_q_rad, MEASURED_RGB),
+        ("predicted", |r| r.predicted_q_rad, PREDICTED_RGB),
+    ];
+    for (leaf, angles, rgb) in series {
         let path = format!("{LEG_ROOT}/{leaf}");
         rec.log_static(
             path.as_str(),
@@ -460,11 +444,15 @@ fn log_leg(rec: &RecordingStream, a: &Analysis, options: &ViewerOptions) -> Resu
                 .with_colors([rgb])
                 .with_radii([0.004]),
         )?;
-        for block in rows.chunks(BLOCK_ROWS) {
-            let strips: Vec<Vec<[f32; 3]>> = block.iter().map(|&k| strip(q, k)).collect();
+        for from in (0..leg.len()).step_by(BLOCK_ROWS) {
+            let block = from..(from + BLOCK_ROWS).min(leg.len());
+            let strips: Vec<Vec<[f32; 3]>> = leg.rows[block.clone()]
+                .iter()
+                .map(|r| strip(angles(r)))
+                .collect();
             rec.send_columns(
                 path.as_str(),
-                time_columns(a, block, options.wall_offset_nanos),
+                time_columns(&leg.log_time_nanos[block], clock.t0_nanos, clock.wall),
                 rerun::LineStrips3D::update_fields()
                     .with_strips(strips)
                     .columns_of_unit_batches()?,

@@ -17,6 +17,7 @@ use dynamics::{Plant, SpatialLeg, Vector3};
 use minibot_log::JOINT_COUNT;
 
 use super::segments::{self, MARGIN_TICKS};
+use super::viewer_rows::{DrawnOpenLoop, PlotRow, ViewerRows};
 use super::{AnalysisOptions, OPEN_LOOP_DRAWN_PAST_SPANS_SECS, OpenLoopExtent};
 use crate::diagnosis::{self, DiagnosisSums, JointDiagnosis};
 use crate::metrics::{Metrics, MetricsSums, OPEN_LOOP_THRESHOLD_RAD, OpenLoopSpan, SpanSums};
@@ -38,6 +39,8 @@ pub struct Found {
     pub k_step: Metrics,
     pub diagnosis: [JointDiagnosis; JOINT_COUNT],
     pub open_loop_span: [OpenLoopSpan; JOINT_COUNT],
+    /// What the viewer draws, with [`AnalysisOptions::viewer`].
+    pub viewer_rows: Option<ViewerRows>,
 }
 
 /// The analysis under way.
@@ -49,6 +52,7 @@ pub struct Engine {
     segment_ticks: usize,
     /// The ticks from `base` on (all of them with `keep_columns`).
     buffer: ReplayData,
+    /// The buffer's ticks' log times, ns.
     log_time_nanos: Vec<i64>,
     base: usize,
     /// The ticks pushed so far.
@@ -60,6 +64,7 @@ pub struct Engine {
     metrics: MetricsSums,
     diagnosis: DiagnosisSums,
     open_loop: OpenLoopRun,
+    viewer_rows: Option<ViewerRows>,
     times: Timing,
 }
 
@@ -72,6 +77,8 @@ struct OpenLoopRun {
     /// The time of the block end at which every joint had passed the threshold, s.
     passed_at_secs: Option<f64>,
     q_rad: Option<[Vec<f64>; JOINT_COUNT]>,
+    /// The viewer's rows of it (with the viewer).
+    drawn: Option<DrawnOpenLoop>,
     /// Ticks predicted.
     ticks: usize,
 }
@@ -116,10 +123,14 @@ impl Engine {
                 started: false,
                 spans: std::array::from_fn(|_| SpanSums::new(OPEN_LOOP_THRESHOLD_RAD)),
                 passed_at_secs: None,
-                q_rad: (options.open_loop != OpenLoopExtent::SpansOnly)
+                // Every tick's only where the columns are kept: the viewer's are thinned.
+                q_rad: (options.keep_columns && options.open_loop != OpenLoopExtent::SpansOnly)
                     .then(|| std::array::from_fn(|_| Vec::new())),
+                drawn: (options.viewer.is_some() && options.open_loop != OpenLoopExtent::SpansOnly)
+                    .then(DrawnOpenLoop::new),
                 ticks: 0,
             },
+            viewer_rows: options.viewer.map(ViewerRows::new),
             times: Timing::default(),
         }
     }
@@ -144,12 +155,10 @@ impl Engine {
                 b.measured_q_rad[j].extend(&block.measured_q_rad[j]);
             }
         }
-        if self.options.keep_columns {
-            if self.log_time_nanos.is_empty() {
-                self.log_time_nanos = log_time_nanos;
-            } else {
-                self.log_time_nanos.extend(log_time_nanos);
-            }
+        if self.log_time_nanos.is_empty() {
+            self.log_time_nanos = log_time_nanos;
+        } else {
+            self.log_time_nanos.extend(log_time_nanos);
         }
         self.find_window_starts(from);
         self.analyse_segments(false);
@@ -210,6 +219,7 @@ impl Engine {
         let hi = (b + MARGIN_TICKS).min(self.ticks);
         let input = buffer.input();
         let part = input.part(lo - base..hi - base);
+        let log_times = &self.log_time_nanos[lo - base..hi - base];
         // The windows' starts in the view, and the next one after them for the diagnosis.
         let starts: Vec<usize> = self.window_starts[first..first + windows]
             .iter()
@@ -226,7 +236,7 @@ impl Engine {
         let ((), (predicted, k_step_secs, sums_secs)) = rayon::join(
             || {
                 let start = std::time::Instant::now();
-                open_loop.run_on(plant, replay, extent, (&part, lo), b);
+                open_loop.run_on(plant, replay, extent, (&part, log_times, lo), b);
                 self.times.open_loop += start.elapsed().as_secs_f64();
             },
             || {
@@ -255,6 +265,15 @@ impl Engine {
         );
         self.times.k_step += k_step_secs;
         self.times.sums += sums_secs;
+        if let Some(rows) = &mut self.viewer_rows {
+            for k in summed.clone() {
+                rows.push_tick(k + lo, log_times[k], || PlotRow {
+                    measured_q_rad: std::array::from_fn(|j| part.measured_q_rad[j][k]),
+                    predicted_q_rad: std::array::from_fn(|j| predicted[j][k - summed.start]),
+                    duty: std::array::from_fn(|j| part.duty[j][k]),
+                });
+            }
+        }
         if let Some(columns) = &mut self.k_step_q_rad {
             for (column, p) in columns.iter_mut().zip(predicted) {
                 column.extend(p);
@@ -282,6 +301,7 @@ impl Engine {
             keep_from = keep_from.min(run.first_tick_read());
         }
         let n = keep_from - self.base;
+        self.log_time_nanos.drain(..n);
         let b = &mut self.buffer;
         b.hold_times_secs.drain(..n);
         for j in 0..JOINT_COUNT {
@@ -321,6 +341,12 @@ impl Engine {
             open_loop_span: self.open_loop.spans.each_ref().map(SpanSums::finish),
             data: self.buffer,
             log_time_nanos: self.log_time_nanos,
+            viewer_rows: self.viewer_rows.map(|mut rows| {
+                if let Some(drawn) = self.open_loop.drawn {
+                    rows.open_loop = drawn;
+                }
+                rows
+            }),
         }
     }
 }
@@ -336,7 +362,7 @@ impl OpenLoopRun {
         plant: &Plant<SpatialLeg>,
         replay: &ReplayOptions,
         extent: OpenLoopExtent,
-        (part, lo): (&ReplayInput<'_>, usize),
+        (part, log_times, lo): (&ReplayInput<'_>, &[i64], usize),
         b: usize,
     ) {
         let t = part.hold_times_secs;
@@ -346,11 +372,14 @@ impl OpenLoopRun {
             spans,
             passed_at_secs,
             q_rad,
+            drawn,
             ticks,
         } = self;
-        // Tick k's prediction: its errors into the spans, its angles into the columns.
+        // Tick k's prediction: its errors into the spans, its angles into the columns and the
+        // viewer's rows.
         let record = |spans: &mut [SpanSums; JOINT_COUNT],
                       q_rad: &mut Option<[Vec<f64>; JOINT_COUNT]>,
+                      drawn: &mut Option<DrawnOpenLoop>,
                       ticks: &mut usize,
                       k: usize,
                       q: Vector3<f64>| {
@@ -361,11 +390,14 @@ impl OpenLoopRun {
                     columns[j].push(q[j]);
                 }
             }
+            if let Some(drawn) = drawn.as_mut() {
+                drawn.push(k, t[k - lo], log_times[k - lo], q.into());
+            }
         };
         if !*started {
             *started = true;
             *run = Some(OpenLoop::start(plant, part, replay, |k, q| {
-                record(spans, q_rad, ticks, k, q)
+                record(spans, q_rad, drawn, ticks, k, q)
             }));
         }
         let past_secs = match extent {
@@ -380,7 +412,7 @@ impl OpenLoopRun {
             }
             let e = ((k / OPEN_LOOP_BLOCK_TICKS + 1) * OPEN_LOOP_BLOCK_TICKS).min(b);
             going.run_to(plant, (part, lo), replay, e, |k, q| {
-                record(spans, q_rad, ticks, k, q)
+                record(spans, q_rad, drawn, ticks, k, q)
             });
             if e.is_multiple_of(OPEN_LOOP_BLOCK_TICKS) && extent != OpenLoopExtent::Whole {
                 let last_secs = t[e - 1 - lo];

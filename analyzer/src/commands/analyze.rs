@@ -17,7 +17,7 @@ use analysed::Analysed;
 
 use crate::Outcome;
 use crate::aligned_table;
-use crate::analysis::{AnalysisOptions, OpenLoopExtent};
+use crate::analysis::{AnalysisOptions, OpenLoopExtent, ViewerRowsOptions};
 use crate::mcap_out;
 use crate::report;
 use crate::viewer;
@@ -92,9 +92,15 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
         } else {
             OpenLoopExtent::SpansOnly
         },
-        // The viewer and the two per-tick files show every tick; the report needs only the
-        // figures (and is then read in blocks, its memory flat).
-        keep_columns: !args.no_rerun || args.export.is_some() || args.mcap_out.is_some(),
+        // The two per-tick files write every tick; the viewer draws rows thinned to a budget
+        // and the report needs only the figures: without the files the recording is read in
+        // blocks, the memory flat.
+        keep_columns: args.export.is_some() || args.mcap_out.is_some(),
+        // The 3D leg's rate is the file's `/tf`'s, set once its metadata is read
+        // (`analysed.rs`).
+        viewer: (!args.no_rerun).then_some(ViewerRowsOptions {
+            leg_ticks_per_frame: 1,
+        }),
     };
     let Analysed {
         rec,
@@ -142,7 +148,6 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
             wall_offset_nanos: rec
                 .meta(META_RECORDER, KEY_REALTIME_MINUS_MONOTONIC_NANOS)
                 .and_then(|v| v.parse::<i64>().ok()),
-            leg_rate_hz: tf_rate_hz(&rec).unwrap_or(viewer::DEFAULT_LEG_RATE_HZ),
         };
         let rec_stream = if sink.explicit || viewer_can_start() {
             let (stream, _guard) = args.rerun.init("minibot_analyzer")?;
@@ -204,7 +209,8 @@ fn parameters(rec: &Recording, args: &AnalyzeArgs) -> Result<(ModelParams, Strin
     Ok(params)
 }
 
-/// The rate of the file's `/tf` (the recorder's `viz_rate_hz`), Hz: what the 3D leg is drawn at.
+/// The rate of the file's `/tf` (the recorder's `viz_rate_hz`) as far as it is read, Hz: what
+/// the 3D leg is drawn at.
 fn tf_rate_hz(rec: &Recording) -> Option<f64> {
     let tf = rec.channels.iter().find(|c| c.topic == TOPIC_TF)?;
     let (first, last) = tf.log_time_range_nanos?;

@@ -212,7 +212,7 @@ fn layout(a: &Analysis, nominal: Option<&Analysis>) -> Result<Node> {
     rows.push(plot(
         "commanded duty".into(),
         DUTY_ROOT.into(),
-        Some(y_range(&duty_lines(a), DUTY_RANGE)),
+        Some(y_range(&duty_lines(a)?, DUTY_RANGE)),
         true,
     ));
     let left = container(

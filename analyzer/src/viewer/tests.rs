@@ -4,10 +4,16 @@ use dynamics::{LegParams, SpatialLeg};
 use rerun::log::{Chunk, LogMsg};
 
 use super::*;
-use crate::analysis::{AnalysisOptions, OpenLoopExtent};
+use crate::analysis::{AnalysisOptions, OpenLoopExtent, ViewerRowsOptions};
+use crate::analysis::{PlotRow, ViewerRows};
 use crate::metrics;
 
+/// `n` ticks at 500 Hz; the open loop drawn for `open_loop_ticks` of them, the leg at 100 Hz.
 fn tiny_analysis(n: usize) -> Analysis {
+    tiny_analysis_drawn(n, n)
+}
+
+fn tiny_analysis_drawn(n: usize, open_loop_ticks: usize) -> Analysis {
     let model = SpatialLeg::new(LegParams::si());
     let wave =
         |phase: f64| -> Vec<f64> { (0..n).map(|k| (k as f64 * 0.01 + phase).sin()).collect() };
@@ -27,13 +33,29 @@ fn tiny_analysis(n: usize) -> Analysis {
         &[0],
         [1e-3; JOINT_COUNT],
     );
+    let log_time_nanos: Vec<i64> = (0..n as i64)
+        .map(|k| 5_000_000_000 + k * 2_000_000)
+        .collect();
+    let viewer = ViewerRowsOptions {
+        leg_ticks_per_frame: 5,
+    };
+    let mut rows = ViewerRows::new(viewer);
+    for k in 0..n {
+        rows.push_tick(k, log_time_nanos[k], || PlotRow {
+            measured_q_rad: std::array::from_fn(|j| measured[j][k]),
+            predicted_q_rad: std::array::from_fn(|j| predicted[j][k]),
+            duty: std::array::from_fn(|j| duty[j][k] as f32),
+        });
+    }
+    for k in 0..open_loop_ticks {
+        let q = std::array::from_fn(|j| predicted[j][k]);
+        rows.open_loop.push(k, time_secs[k], log_time_nanos[k], q);
+    }
     Analysis {
         joint_names: ["hip_roll".into(), "hip_pitch".into(), "knee".into()],
         ticks: n,
         duration_secs: (n.max(1) - 1) as f64 * 0.002,
-        log_time_nanos: (0..n as i64)
-            .map(|k| 5_000_000_000 + k * 2_000_000)
-            .collect(),
+        log_time_nanos,
         time_secs,
         duty: duty.map(|d| d.iter().map(|&x| x as f32).collect()),
         measured_q_rad: measured,
@@ -43,11 +65,13 @@ fn tiny_analysis(n: usize) -> Analysis {
         open_loop_span,
         horizon: stats,
         diagnosis,
+        viewer_rows: Some(rows),
         options: AnalysisOptions {
             horizon_secs: 0.5,
             state_fit_secs: 0.05,
             open_loop: OpenLoopExtent::Whole,
             keep_columns: true,
+            viewer: Some(viewer),
         },
         model,
     }
@@ -73,7 +97,6 @@ fn logged(msgs: Vec<LogMsg>) -> BTreeMap<String, (usize, Vec<String>)> {
 
 const OPTIONS: ViewerOptions = ViewerOptions {
     wall_offset_nanos: Some(1_700_000_000_000_000_000),
-    leg_rate_hz: 100.0,
 };
 
 #[test]
@@ -111,11 +134,7 @@ fn logs_each_plot_as_one_entity_on_both_timelines_and_the_leg_at_its_rate() {
 
 #[test]
 fn an_open_loop_drawn_for_part_of_the_run_is_plotted_that_far_and_says_where_it_stops() {
-    let mut a = tiny_analysis(1000);
-    let open_loop = a.open_loop_q_rad.as_mut().unwrap();
-    for column in open_loop.iter_mut() {
-        column.truncate(400);
-    }
+    let mut a = tiny_analysis_drawn(1000, 400);
     a.options.open_loop = OpenLoopExtent::Drawn;
     let (rec, storage) = rerun::RecordingStreamBuilder::new("test").memory().unwrap();
     log_analysis(&rec, &a, None, &OPTIONS).unwrap();
@@ -141,27 +160,11 @@ fn without_the_clock_offset_there_is_only_the_time_since_start() {
     let (rec, storage) = rerun::RecordingStreamBuilder::new("test").memory().unwrap();
     let options = ViewerOptions {
         wall_offset_nanos: None,
-        ..OPTIONS
     };
     log_analysis(&rec, &a, None, &options).unwrap();
     rec.flush_blocking().unwrap();
     let rows = logged(storage.take());
     assert_eq!(rows["/joints/knee/angle"].1, [TIMELINE_TIME]);
-}
-
-#[test]
-fn long_runs_are_thinned_to_the_plot_budget() {
-    assert_eq!(stride_for(1000, MAX_PLOT_ROWS), 1);
-    assert_eq!(stride_for(MAX_PLOT_ROWS, MAX_PLOT_ROWS), 1);
-    assert_eq!(stride_for(MAX_PLOT_ROWS + 1, MAX_PLOT_ROWS), 2);
-    // An hour at 1 kHz: every 6th tick, 600 000 rows.
-    let ticks = 3_600_000;
-    let stride = stride_for(ticks, MAX_PLOT_ROWS);
-    assert_eq!(stride, 6);
-    assert!(ticks.div_ceil(stride) <= MAX_PLOT_ROWS);
-    // Its open loop, when the model never loses the measurement: every 24th tick, as before
-    // the drawn open loop had its own budget.
-    assert_eq!(stride_for(ticks, MAX_PLOT_ROWS / OPEN_LOOP_THINNING), 24);
 }
 
 #[test]
@@ -188,11 +191,11 @@ fn the_nominal_model_is_drawn_beside_the_fitted_one() {
     assert_eq!(plain[1].lines.len(), 1);
 }
 
-fn line(values: &[f64]) -> Line<'static> {
+fn line(values: &[f64]) -> Line {
     Line {
         name: String::new(),
         color: [0, 0, 0],
-        values: values.to_vec().into(),
+        values: values.to_vec(),
     }
 }
 

@@ -1,18 +1,22 @@
-//! The recording read and analysed. When only the report is asked for, in blocks as it is read
-//! (`Recording::open_in_blocks`): each block is converted and pushed into the analysis, which
-//! sums it segment by segment, so the memory held does not grow with the recording. Else read
-//! whole, the columns kept for the viewer and the per-tick files.
+//! The recording read and analysed. Unless a per-tick file is asked for, in blocks as it is
+//! read (`Recording::open_in_blocks`): each block is converted and pushed into the analysis,
+//! which sums it segment by segment and keeps the viewer's rows within their budget, so the
+//! memory held does not grow with the recording. With `--export` or `--mcap-out`, read whole,
+//! every tick's columns kept.
 
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use minibot_log::{META_ROBOT, ModelParams, ReadOptions, Recording, Ticks};
 
-use super::{AnalyzeArgs, Progress, parameters};
+use super::{AnalyzeArgs, Progress, parameters, tf_rate_hz};
 use crate::analysis::Analysis;
-use crate::analysis::{AnalysisOptions, AnalysisRun, OpenLoopExtent, SEGMENT_TICKS};
+use crate::analysis::{
+    AnalysisOptions, AnalysisRun, OpenLoopExtent, SEGMENT_TICKS, ViewerRowsOptions,
+};
 use crate::replay_data::TickConverter;
 use crate::report;
+use crate::viewer;
 
 /// What `analyzer RUN.mcap` reports on.
 pub struct Analysed {
@@ -44,6 +48,16 @@ impl Runs {
     fn new(rec: &Recording, args: &AnalyzeArgs, options: AnalysisOptions) -> Result<Runs> {
         let (params, source) = parameters(rec, args)?;
         let converter = TickConverter::new(rec)?;
+        // The 3D leg every n-th tick, as the recorder writes `/tf`: n from the rate of the
+        // `/tf` read so far (a block's worth, ~65 s at 1 kHz), the same from any part of it.
+        let loop_rate_hz = converter.empty().loop_rate_hz;
+        let leg_rate_hz = tf_rate_hz(rec).unwrap_or(viewer::DEFAULT_LEG_RATE_HZ);
+        let options = AnalysisOptions {
+            viewer: options.viewer.map(|_| ViewerRowsOptions {
+                leg_ticks_per_frame: (loop_rate_hz / leg_rate_hz).round().max(1.0) as u64,
+            }),
+            ..options
+        };
         // With other parameters than the nominal ones, the nominal model's errors go beside
         // them; its open loop is reported (spans), never drawn or written.
         let nominal = if args.params.is_some() || args.true_params {
@@ -94,7 +108,7 @@ impl Runs {
     }
 }
 
-/// Reads `input` and analyses it with `options`: in blocks unless the columns are kept.
+/// Reads `input` and analyses it with `options`: in blocks unless every tick's columns are kept.
 pub fn read_and_analyse(
     input: &std::path::Path,
     args: &AnalyzeArgs,

@@ -180,6 +180,17 @@ fn the_aligned_table_exports_to_csv_and_parquet() {
     assert_eq!(&bytes[..4], b"PAR1");
 }
 
+/// 131.072 s at 1 kHz: two of the analysis's segments, and exactly two of the reader's blocks
+/// (65 536 ticks each), so that in a copy with the metadata last both blocks are handed over
+/// before it.
+fn record_two_blocks(file: &std::path::Path) {
+    record(
+        file,
+        131.072,
+        &["--rate", "1000", "--profile", "sine", "--amplitude", "0.4"],
+    );
+}
+
 /// Regression (issue 15, flat memory): the report alone (`--no-rerun`, no per-tick file) is
 /// read in blocks and summed segment by segment; it is the report of the path that keeps every
 /// column, to the bit. A file whose metadata comes after ticks (the recorder writes it first;
@@ -188,14 +199,7 @@ fn the_aligned_table_exports_to_csv_and_parquet() {
 fn the_report_read_in_blocks_is_the_report_with_every_column_kept() {
     let dir = scratch("blocks");
     let file = dir.join("run.mcap");
-    // 131.072 s at 1 kHz: two of the analysis's segments, and exactly two of the reader's
-    // blocks (65 536 ticks each), so that in a copy with the metadata last both blocks are
-    // handed over before it.
-    record(
-        &file,
-        131.072,
-        &["--rate", "1000", "--profile", "sine", "--amplitude", "0.4"],
-    );
+    record_two_blocks(&file);
     let (in_blocks, code, stderr) = analyze_json(&file, &["--no-rerun", "-v"]);
     assert_eq!(code, Some(0), "{stderr}");
     assert!(
@@ -223,6 +227,82 @@ fn the_report_read_in_blocks_is_the_report_with_every_column_kept() {
         late_report["file"] = in_blocks["file"].clone();
         assert_eq!(late_report, in_blocks, "metadata after {after} messages");
     }
+}
+
+/// Regression (issue 15, flat memory for `--save`): the viewer's rows are kept within their
+/// budgets as the file is read in blocks; the .rrd is the one written from every column kept,
+/// as the real rerun CLI compares them, but for the open loop (drawn ~10 s past the spans, the
+/// whole file when a per-tick file is written) and the diagnosis log's note of where it stops.
+/// Also for a file whose metadata comes late.
+#[test]
+fn the_rrd_read_in_blocks_is_the_rrd_with_every_column_kept() {
+    let dir = scratch("blocks-rrd");
+    let file = dir.join("run.mcap");
+    record_two_blocks(&file);
+    let save = |input: &std::path::Path, rrd: &str, extra: &[&str]| {
+        let rrd = dir.join(rrd);
+        let mut args = vec!["-v", "--save", rrd.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (report, code, stderr) = analyze_json(input, &args);
+        assert_eq!(code, Some(0), "{stderr}");
+        (report, stderr, rrd)
+    };
+    let (in_blocks, stderr, blocks_rrd) = save(&file, "blocks.rrd", &[]);
+    assert!(
+        stderr.contains("stage_secs read_simulate_align_metrics="),
+        "not read in blocks: {stderr}"
+    );
+    let csv = dir.join("aligned.csv");
+    let (kept, stderr, kept_rrd) = save(&file, "kept.rrd", &["--export", csv.to_str().unwrap()]);
+    assert!(stderr.contains("stage_secs read="), "read whole: {stderr}");
+    for section in ["k_step", "diagnosis", "open_loop_span"] {
+        assert_eq!(in_blocks[section], kept[section], "{section}");
+    }
+    let without_open_loop = |rrd: &std::path::Path| {
+        let out = rrd.with_extension("closed.rrd");
+        let filter = rerun_cli()
+            .args(["rrd", "filter", "--drop-entity", "/open_loop"])
+            .args(["--drop-entity", "/diagnosis"])
+            .arg(rrd)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .expect("rerun CLI on PATH (pip install rerun-sdk==0.36.3)");
+        assert!(filter.status.success(), "{filter:?}");
+        out
+    };
+    assert_same_rrd(
+        &without_open_loop(&blocks_rrd),
+        &without_open_loop(&kept_rrd),
+    );
+
+    // The metadata after the first block: the blocks wait for it, the same .rrd.
+    let late = dir.join("metadata-after-70000.mcap");
+    std::fs::write(
+        &late,
+        with_metadata_after(&std::fs::read(&file).unwrap(), 70_000),
+    )
+    .unwrap();
+    let (_, _, late_rrd) = save(&late, "late.rrd", &[]);
+    assert_same_rrd(&blocks_rrd, &late_rrd);
+}
+
+/// The recordings in two .rrd files are the same data (`rerun rrd compare --unordered`: the
+/// row ids and the blueprint's view ids are new in every run).
+fn assert_same_rrd(a: &std::path::Path, b: &std::path::Path) {
+    let compare = rerun_cli()
+        .args(["rrd", "compare", "--unordered"])
+        .args([a, b])
+        .output()
+        .expect("rerun CLI on PATH (pip install rerun-sdk==0.36.3)");
+    let said = String::from_utf8_lossy(&compare.stderr);
+    assert!(
+        compare.status.success(),
+        "{} and {} differ: {}",
+        a.display(),
+        b.display(),
+        &said[..said.len().min(4000)]
+    );
 }
 
 /// `bytes` rewritten through the mcap writer with its metadata and attachments after the first
