@@ -17,7 +17,7 @@ use analysed::Analysed;
 
 use crate::Outcome;
 use crate::aligned_table;
-use crate::analysis::{AnalysisOptions, OpenLoopExtent, ViewerRowsOptions};
+use crate::analysis::{AnalysisOptions, OpenLoopExtent};
 use crate::mcap_out;
 use crate::report;
 use crate::viewer;
@@ -96,11 +96,9 @@ pub fn run(args: &AnalyzeArgs, sink: SinkChoice, out: &mut impl Write) -> Result
         // and the report needs only the figures: without the files the recording is read in
         // blocks, the memory flat.
         keep_columns: args.export.is_some() || args.mcap_out.is_some(),
-        // The 3D leg's rate is the file's `/tf`'s, set once its metadata is read
-        // (`analysed.rs`).
-        viewer: (!args.no_rerun).then_some(ViewerRowsOptions {
-            leg_ticks_per_frame: 1,
-        }),
+        // The viewer's rows (without `--no-rerun`) are set up from the file's `/tf` once its
+        // metadata is read (`analysed.rs`).
+        viewer: None,
     };
     let Analysed {
         rec,

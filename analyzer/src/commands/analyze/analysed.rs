@@ -53,7 +53,7 @@ impl Runs {
         let loop_rate_hz = converter.empty().loop_rate_hz;
         let leg_rate_hz = tf_rate_hz(rec).unwrap_or(viewer::DEFAULT_LEG_RATE_HZ);
         let options = AnalysisOptions {
-            viewer: options.viewer.map(|_| ViewerRowsOptions {
+            viewer: (!args.no_rerun).then(|| ViewerRowsOptions {
                 leg_ticks_per_frame: (loop_rate_hz / leg_rate_hz).round().max(1.0) as u64,
             }),
             ..options
