@@ -32,8 +32,9 @@ pub struct AnalysisOptions {
     /// How much of the open-loop prediction to compute.
     pub open_loop: OpenLoopExtent,
     /// Keep every tick's columns: the times, duties and measured angles, and the k-step
-    /// prediction (the viewer and the per-tick files show them). Else only the figures are
-    /// kept, and the analysis holds one segment's ticks at a time, however long the recording.
+    /// prediction (the per-tick files write them). Else only the figures (and the viewer's
+    /// rows) are kept, and the analysis holds one segment's ticks at a time, however long the
+    /// recording.
     pub keep_columns: bool,
     /// Keep the rows the viewer draws (`viewer_rows.rs`: within a budget, however long the
     /// recording).

@@ -14,8 +14,9 @@
 //! - plots take every tick up to `MAX_PLOT_ROWS` (600 000) rows, else every n-th tick, n the
 //!   least power of two that fits (every 8th for an hour at 1 kHz); the open-loop trace, as far
 //!   as it is drawn, within a quarter of that budget;
-//! - the 3D leg at the rate of the file's `/tf` (`viz_rate_hz`), up to `MAX_LEG_FRAMES`
-//!   (400 000) frames: 2.2 h at 50 Hz, and every second frame, then every fourth, past that.
+//! - the 3D leg every n-th tick, as the recorder writes the file's `/tf` (`viz_rate_hz`), up to
+//!   `MAX_LEG_FRAMES` (400 000) frames: 2.2 h at 50 Hz, and every second frame, then every
+//!   fourth, past that.
 //!
 //! (The budgets are in `analysis/viewer_rows.rs`.)
 //!
