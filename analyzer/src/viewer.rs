@@ -231,27 +231,36 @@ pub fn y_range(lines: &[Line], policy: RangePolicy) -> [f64; 2] {
     }
 }
 
-/// The timelines of `rows`: `time` (since the first tick, logged at `t0_nanos`) and, with the
-/// clock offset, `wall_time`.
-fn time_columns(log_time_nanos: &[i64], t0_nanos: i64, wall: Option<i64>) -> Vec<TimeColumn> {
-    let mut columns = vec![TimeColumn::new_duration_nanos(
-        TIMELINE_TIME,
-        log_time_nanos.iter().map(|&t| t - t0_nanos),
-    )];
-    if let Some(offset) = wall {
-        columns.push(TimeColumn::new_timestamp_nanos_since_epoch(
-            TIMELINE_WALL,
-            log_time_nanos.iter().map(|&t| t + offset),
-        ));
-    }
-    columns
-}
-
 /// Where the viewer's rows sit in time: the first tick's log time, and the wall clock.
 #[derive(Clone, Copy)]
 struct Clock {
     t0_nanos: i64,
     wall: Option<i64>,
+}
+
+impl Clock {
+    /// The timelines of rows logged at `log_time_nanos`: `time` (since the first tick) and,
+    /// with the clock offset, `wall_time`.
+    fn time_columns(self, log_time_nanos: &[i64]) -> Vec<TimeColumn> {
+        let mut columns = vec![TimeColumn::new_duration_nanos(
+            TIMELINE_TIME,
+            log_time_nanos.iter().map(|&t| t - self.t0_nanos),
+        )];
+        if let Some(offset) = self.wall {
+            columns.push(TimeColumn::new_timestamp_nanos_since_epoch(
+                TIMELINE_WALL,
+                log_time_nanos.iter().map(|&t| t + offset),
+            ));
+        }
+        columns
+    }
+}
+
+/// The rows `0..rows` in blocks of [`BLOCK_ROWS`], one `send_columns` call each.
+fn blocks(rows: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    (0..rows)
+        .step_by(BLOCK_ROWS)
+        .map(move |from| from..(from + BLOCK_ROWS).min(rows))
 }
 
 /// Sends one scalar per line per row to `path` (names and colours static), in blocks.
@@ -270,14 +279,13 @@ fn send_lines(
             .with_widths(lines.iter().map(|_| 1.5f32)),
     )?;
     let width = lines.len();
-    for from in (0..log_time_nanos.len()).step_by(BLOCK_ROWS) {
-        let block = from..(from + BLOCK_ROWS).min(log_time_nanos.len());
+    for block in blocks(log_time_nanos.len()) {
         let values = block
             .clone()
             .flat_map(|k| lines.iter().map(move |l| l.values[k]));
         rec.send_columns(
             path,
-            time_columns(&log_time_nanos[block.clone()], clock.t0_nanos, clock.wall),
+            clock.time_columns(&log_time_nanos[block.clone()]),
             rerun::Scalars::new(values).columns(std::iter::repeat_n(width, block.len()))?,
         )?;
         // Let the sink catch up, so memory holds one block, not the whole hour.
@@ -445,15 +453,14 @@ fn log_leg(rec: &RecordingStream, a: &Analysis, clock: Clock) -> Result<()> {
                 .with_colors([rgb])
                 .with_radii([0.004]),
         )?;
-        for from in (0..leg.len()).step_by(BLOCK_ROWS) {
-            let block = from..(from + BLOCK_ROWS).min(leg.len());
+        for block in blocks(leg.len()) {
             let strips: Vec<Vec<[f32; 3]>> = leg.rows[block.clone()]
                 .iter()
                 .map(|r| strip(angles(r)))
                 .collect();
             rec.send_columns(
                 path.as_str(),
-                time_columns(&leg.log_time_nanos[block], clock.t0_nanos, clock.wall),
+                clock.time_columns(&leg.log_time_nanos[block]),
                 rerun::LineStrips3D::update_fields()
                     .with_strips(strips)
                     .columns_of_unit_batches()?,

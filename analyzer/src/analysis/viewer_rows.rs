@@ -63,15 +63,11 @@ impl<R> ThinnedRows<R> {
         self.stride
     }
 
-    /// Whether a row at `key` would be kept (the row need not be computed otherwise).
-    pub fn wants(&self, key: u64) -> bool {
-        key.is_multiple_of(self.stride)
-    }
-
     /// Keeps the row at `key` (rising from one call to the next) if its key is a multiple of
-    /// the stride; doubles the stride while the rows exceed the budget.
+    /// the stride (`row` is called only then); doubles the stride while the rows exceed the
+    /// budget.
     pub fn push(&mut self, key: u64, log_time_nanos: i64, row: impl FnOnce() -> R) {
-        if !self.wants(key) {
+        if !key.is_multiple_of(self.stride) {
             return;
         }
         self.keys.push(key);
