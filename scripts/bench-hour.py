@@ -6,6 +6,10 @@ Makes (or reuses) the 1 h, 1 kHz `--profile sine` recording with the release rec
 RUNS times, in this order each time, on the same file:
   json    `analyzer FILE --no-rerun --json -v`
   save    `analyzer FILE --save FILE.rrd -v`
+  floor   `analyzer FILE --no-rerun --json -v --state-fit 0`: every k-step window predicted from
+          the readings at rest, with no state fit. Its report means nothing; its time is what the
+          pipeline costs without the state fits (reading, the predictions themselves, the
+          metrics), so python / floor bounds the ratio any state fit could leave.
   python  `analyzer/benches/read_align_baseline.py FILE` (PyPI mcap + protobuf decoder, numpy
           interp onto a common grid: read and align only)
 Wall time (perf_counter around the child) and peak RSS (the child's getrusage via wait4) of each;
@@ -85,6 +89,8 @@ def analyzer(target, path, mode):
     exe = os.path.join(target, "analyzer")
     if mode == "json":
         cmd = [exe, path, "--no-rerun", "--json", "-v"]
+    elif mode == "floor":
+        cmd = [exe, path, "--no-rerun", "--json", "-v", "--state-fit", "0"]
     else:
         cmd = [exe, path, "--save", path[:-5] + ".rrd", "-v"]
     wall, rss, _, stderr = run(cmd)
@@ -131,7 +137,7 @@ def main():
     size = os.path.getsize(path)
     print(f"{path}: {size / 1e6:.1f} MB, {size / ticks:.1f} B/tick, {a.runs} runs "
           f"(json, save, python in turn); load average {os.getloadavg()[0]:.1f}")
-    results = {"json": [], "save": [], "python": []}
+    results = {"json": [], "save": [], "floor": [], "python": []}
     before = {"json": [], "save": []}
     for i in range(a.runs):
         for mode in ("json", "save"):
@@ -142,11 +148,12 @@ def main():
             results[mode].append(analyzer(target, path, mode))
             if a.before and i % 2 == 0:
                 before[mode].append(analyzer(a.before, path, mode))
+        results["floor"].append(analyzer(target, path, "floor"))
         wall, rss, line, cpu = python_baseline(path)
         results["python"].append((wall, rss, {"cpu (user+sys)": cpu}))
-        j, s = results["json"][-1], results["save"][-1]
+        j, s, f = results["json"][-1], results["save"][-1], results["floor"][-1]
         print(f"  run {i + 1}: json {j[0]:.2f} s {j[1]:.0f} MiB | save {s[0]:.2f} s {s[1]:.0f} MiB | "
-              f"python {wall:.2f} s {rss:.0f} MiB ({line})")
+              f"floor {f[0]:.2f} s | python {wall:.2f} s {rss:.0f} MiB ({line})")
         if a.before:
             bj, bs = before["json"][-1], before["save"][-1]
             print(f"         before: json {bj[0]:.2f} s {bj[1]:.0f} MiB | "
@@ -157,12 +164,16 @@ def main():
     print(f"\nmedians of {a.runs} ({ticks} ticks):")
     print("| command | wall s | peak RSS MiB | Mticks/s | python / this |")
     print("|---|---|---|---|---|")
-    for k in ("json", "save", "python"):
+    for k in ("json", "save", "floor", "python"):
         print(f"| {k} | {wall[k]:.2f} | {rss[k]:.0f} | {ticks / wall[k] / 1e6:.2f} | "
               f"{wall['python'] / wall[k]:.1f}x |")
     per_run = {k: med([p[0] / r[0] for p, r in zip(results["python"], results[k])])
-               for k in ("json", "save")}
-    print(f"python / this per run, median: json {per_run['json']:.1f}x, save {per_run['save']:.1f}x")
+               for k in ("json", "save", "floor")}
+    print(f"python / this per run, median: json {per_run['json']:.1f}x, save {per_run['save']:.1f}x, "
+          f"floor (no state fits) {per_run['floor']:.1f}x")
+    shares = [1 - f[0] / j[0] for f, j in zip(results["floor"], results["json"])]
+    print(f"the state fits' share of the json wall time, per run: "
+          f"{', '.join(f'{x:.2f}' for x in shares)} (median {med(shares):.2f})")
     if a.before:
         print(f"this / before ({a.before}), per run, json and save right after each other:")
         print("| command | wall ratios | median | CPU ratios | median |")
@@ -180,17 +191,20 @@ def main():
         ("save <= 512 MB", rss["save"] * 1024 * 1024 <= 512e6),
     ]
     print("goals: " + ", ".join(f"{g} {'met' if ok else 'NOT met'}" for g, ok in goals))
+    print(f"without the state fits (floor): python / floor {per_run['floor']:.1f}x, so 20x is "
+          f"{'within' if per_run['floor'] >= 20 else 'beyond'} reach of the pipeline's other work")
 
     names = []
-    for mode in ("json", "save"):
+    for mode in ("json", "save", "floor"):
         for r in results[mode]:
             names += [n for n in r[2] if n not in names]
     print("\nper stage (analyzer -v `stage_secs`, medians, s):")
-    print("| stage | json | save | python |")
-    print("|---|---|---|---|")
+    print("| stage | json | save | floor | python |")
+    print("|---|---|---|---|---|")
+    columns = ("json", "save", "floor", "python")
     for n in names:
-        cells = [med([r[2].get(n, 0.0) for r in results[m]]) for m in ("json", "save", "python")]
-        print(f"| {n} | {cells[0]:.3f} | {cells[1]:.3f} | {cells[2]:.3f} |")
+        cells = [med([r[2].get(n, 0.0) for r in results[m]]) for m in columns]
+        print("| " + n + " | " + " | ".join(f"{c:.3f}" for c in cells) + " |")
 
     lengths = [int(x) for x in a.lengths.split(",") if x.strip()]
     if lengths:
