@@ -136,7 +136,7 @@ def main():
     ticks = a.secs * 1000
     size = os.path.getsize(path)
     print(f"{path}: {size / 1e6:.1f} MB, {size / ticks:.1f} B/tick, {a.runs} runs "
-          f"(json, save, python in turn); load average {os.getloadavg()[0]:.1f}")
+          f"(json, save, floor, python in turn); load average {os.getloadavg()[0]:.1f}")
     results = {"json": [], "save": [], "floor": [], "python": []}
     before = {"json": [], "save": []}
     for i in range(a.runs):
