@@ -69,7 +69,8 @@ pub struct ReplayOptions {
     pub delay_secs: f64,
     /// Restart from the measured state this often, s; `None` for one open-loop run.
     pub horizon_secs: Option<f64>,
-    /// Measurements used to fit the velocity at each restart, s.
+    /// Measurements used to fit the velocity at each restart, s. With none (0, or less than
+    /// the tick after the restart) there is no fit: each restart starts at rest at the readings.
     pub state_fit_secs: f64,
     /// Longest RK4 step, s; longer hold intervals are cut into equal steps.
     pub max_step_secs: f64,
@@ -735,6 +736,39 @@ mod tests {
                 .fold(0.0, f64::max);
             // The velocity is fitted, not given: 1e-6 rad over 3 s leaves room for the fit only.
             assert!(worst < 1e-6, "horizon {horizon:?}: worst {worst:e} rad");
+        }
+    }
+
+    /// `--state-fit 0` (the bench's floor, scripts/bench-hour.py): no fit, so each window starts
+    /// at rest at its readings. A recording that starts at rest is then reproduced by its first
+    /// window and not by the later ones, which start moving.
+    #[test]
+    fn with_no_state_fit_each_window_starts_at_rest_at_its_readings() {
+        let (times, duty, q) = synthetic(1500, 0.002, Vector3::zeros());
+        let input = sampled_at_the_ticks(&times, &duty, &q);
+        let options = ReplayOptions {
+            delay_secs: 0.0,
+            horizon_secs: Some(0.5),
+            state_fit_secs: 0.0,
+            max_step_secs: 0.008,
+        };
+        let pred = replay(&plant(), &input, &options);
+        assert_eq!(pred.window_starts, vec![0, 250, 500, 750, 1000, 1250]);
+        let worst_in = |window: std::ops::Range<usize>| {
+            (0..JOINT_COUNT)
+                .flat_map(|j| window.clone().map(move |k| (j, k)))
+                .map(|(j, k)| (pred.q_rad[j][k] - q[j][k]).abs())
+                .fold(0.0, f64::max)
+        };
+        let first = worst_in(0..250);
+        assert!(first < 1e-12, "window 0: {first:e} rad");
+        for &s in &pred.window_starts[1..] {
+            for (j, (predicted, read)) in pred.q_rad.iter().zip(&q).enumerate() {
+                assert_eq!(predicted[s], read[s], "window at {s}, joint {j}");
+            }
+            // Started at rest where the leg moves: off by far more than a fit would leave.
+            let off = worst_in(s..s + 250);
+            assert!(off > 1e-3, "window at {s}: {off:e} rad");
         }
     }
 

@@ -42,7 +42,8 @@ pub struct AnalyzeArgs {
     #[arg(long, value_name = "SECS", default_value_t = 0.5)]
     pub horizon: f64,
 
-    /// Measurements used to fit the velocity at each restart, s.
+    /// Measurements used to fit the velocity at each restart, s (0: no fit, each restart starts
+    /// at rest at the readings).
     #[arg(long, value_name = "SECS", default_value_t = 0.05)]
     pub state_fit: f64,
 

@@ -93,7 +93,8 @@ pub struct FitArgs {
     #[arg(long, value_name = "SECS", default_value_t = LadderOptions::default().validation_horizon_secs)]
     pub validation_horizon: f64,
 
-    /// Measurements fitting the velocity at each restart, s.
+    /// Measurements fitting the velocity at each restart, s (0: no fit, each restart starts at
+    /// rest at the readings).
     /// Default 0.1 with `--friction coulomb_viscous` (the default), else 0.05 (docs/sysid.md).
     #[arg(long, value_name = "SECS")]
     pub state_fit: Option<f64>,
