@@ -7,9 +7,9 @@ RUNS times, in this order each time, on the same file:
   json    `analyzer FILE --no-rerun --json -v`
   save    `analyzer FILE --save FILE.rrd -v`
   floor   `analyzer FILE --no-rerun --json -v --state-fit 0`: every k-step window predicted from
-          the readings at rest, with no state fit. Its report means nothing; its time is what the
-          pipeline costs without the state fits (reading, the predictions themselves, the
-          metrics), so python / floor bounds the ratio any state fit could leave.
+          the readings at rest, with no state fit. Its report does not measure the model; its
+          time is what the pipeline costs without the state fits (reading, the predictions
+          themselves, the metrics), so python / floor bounds the ratio any state fit could leave.
   python  `analyzer/benches/read_align_baseline.py FILE` (PyPI mcap + protobuf decoder, numpy
           interp onto a common grid: read and align only)
 Wall time (perf_counter around the child) and peak RSS (the child's getrusage via wait4) of each;
