@@ -27,7 +27,8 @@ pub use viewer_rows::PlotRow;
 pub struct AnalysisOptions {
     /// k-step-ahead horizon, s.
     pub horizon_secs: f64,
-    /// Measurements used to fit the velocity at each restart, s.
+    /// Measurements used to fit the velocity at each restart, s; 0 for no fit
+    /// ([`crate::replay::ReplayOptions::state_fit_secs`]).
     pub state_fit_secs: f64,
     /// How much of the open-loop prediction to compute.
     pub open_loop: OpenLoopExtent,
